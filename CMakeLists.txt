@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.18)
+project(discrete_elastica C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(ELASTICA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(ELASTICA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# SuiteSparse from Debian (libsuitesparse-dev): CHOLMOD and UMFPACK.
+find_path(SUITESPARSE_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(UMFPACK_LIBRARY umfpack REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+find_library(MATH_LIBRARY m)
+
+file(GLOB ELASTICA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/source/elastica/src/*.c)
+add_library(elastica_engine STATIC ${ELASTICA_SOURCES})
+set_target_properties(elastica_engine PROPERTIES OUTPUT_NAME elastica POSITION_INDEPENDENT_CODE ON)
+target_include_directories(elastica_engine
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/source/elastica/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/source/elastica/src ${SUITESPARSE_INCLUDE_DIR}/..)
+target_compile_options(elastica_engine PRIVATE -Wall -Wextra -Wshadow -Wno-unused-parameter)
+target_link_libraries(elastica_engine PUBLIC ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY}
+  ${SUITESPARSECONFIG_LIBRARY} ${MATH_LIBRARY})
+
+# Command-line tool `elastica`.
+file(GLOB ELASTICA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/*.c)
+if(ELASTICA_CLI_SOURCES)
+  add_executable(elastica_cli ${ELASTICA_CLI_SOURCES})
+  set_target_properties(elastica_cli PROPERTIES OUTPUT_NAME elastica)
+  target_compile_options(elastica_cli PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  target_link_libraries(elastica_cli PRIVATE elastica_engine)
+endif()
+
+# Benchmark.
+file(GLOB ELASTICA_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.c)
+if(ELASTICA_BENCH_SOURCES)
+  add_executable(elastica_bench ${ELASTICA_BENCH_SOURCES})
+  target_include_directories(elastica_bench PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/source/elastica/src ${CMAKE_CURRENT_SOURCE_DIR}/source/cli
+    ${SUITESPARSE_INCLUDE_DIR}/..)
+  target_link_libraries(elastica_bench PRIVATE elastica_engine)
+endif()
+
+# Engine tests: every tests/engine/test_*.c is one executable and one CTest test.
+enable_testing()
+file(GLOB ELASTICA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/engine/test_*.c)
+file(GLOB ELASTICA_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/engine/support/*.c)
+foreach(src ${ELASTICA_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src} ${ELASTICA_TEST_SUPPORT})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests/engine/support
+    ${CMAKE_CURRENT_SOURCE_DIR}/source/elastica/src ${SUITESPARSE_INCLUDE_DIR}/..)
+  target_link_libraries(${name} PRIVATE elastica_engine)
+  add_test(NAME engine.${name} COMMAND ${name})
+endforeach()

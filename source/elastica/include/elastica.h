@@ -1,0 +1,249 @@
+/*
+ * elastica.h - the Discrete Elastica engine: surface-based variational mesh deformation.
+ *
+ * The one public header of the engine. It has no Blender dependency; Blender's
+ * modifier, the `elastica` command-line tool and the tests are its clients.
+ *
+ * Model (see docs/method.md and the seed's METHOD.md):
+ *   every vertex is FIXED, HANDLE or FREE. At bind time the engine builds a Laplacian L
+ *   of the chosen discretization on the rest mesh X, an energy operator A (membrane,
+ *   bending, combined or total curvature), applies the constraints (hard: reduced
+ *   system; soft: penalty) and factors the resulting matrix once. A deform takes the
+ *   current target positions C of the constrained vertices and solves for the
+ *   displacement d = X' - X:
+ *     hard:  A_ff d_f = -A_fc d_c,               d_c = C - X_c  (exact at constraints)
+ *     soft:  (A + lambda P) d = lambda P (C - X), P = diag(weight) on constrained vertices
+ *   so that a deform with every target at rest reproduces the rest shape exactly.
+ *
+ * Sign convention: L_ij is the (non-negative, except for obtuse cotangent) edge weight and
+ * L_ii = -sum_j L_ij, so L approximates the Laplace-Beltrami operator (negative
+ * semi-definite for the symmetric forms) and L * 1 = 0 for every discretization.
+ * Energy operators, all with A * 1 = 0 (translation invariant):
+ *   MEMBRANE          A = -L
+ *   BENDING           A = L^2
+ *   COMBINED          A = -k_s L + k_b L^2
+ *   TOTAL_CURVATURE   A = L^2 + 2 Gs L,  Gs = diag(s_i * G_i), G_i = max(H_i^2 - K_i, 0)
+ *     (the seed's (L^2 - 2 L G) written for L ~ +Delta, with G applied after L as the
+ *      Euler-Lagrange equation  Delta H + 2 H (H^2 - K) = 0  with H n = Delta X gives; the
+ *      factor s_i = L_ii / Lvor_ii expresses G in the units of the chosen Laplacian).
+ *
+ * Threading: a handle may be used by one thread at a time; different handles are
+ * independent (no global state; each handle owns its own CHOLMOD/UMFPACK state).
+ *
+ * Memory: el_bind allocates everything a deform needs. el_deform / el_deform_float never
+ * allocate, never refactor and never read the rest mesh again.
+ */
+#ifndef ELASTICA_H
+#define ELASTICA_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define ELASTICA_VERSION_MAJOR 1
+#define ELASTICA_VERSION_MINOR 0
+
+/* ------------------------------------------------------------------------------------ */
+/* Status codes and error reporting                                                     */
+
+typedef enum ElStatus {
+  EL_OK = 0,
+  EL_ERR_INVALID_ARGUMENT,   /* NULL pointer, parameter out of range, unknown enum value */
+  EL_ERR_EMPTY_MESH,         /* no vertex or no triangle */
+  EL_ERR_INDEX_RANGE,        /* a triangle refers to a vertex index outside [0, num_verts) */
+  EL_ERR_NONFINITE,          /* NaN or infinite coordinate (rest, target) or weight */
+  EL_ERR_NO_CONSTRAINT,      /* no vertex is fixed or handle */
+  EL_ERR_UNCONSTRAINED_COMPONENT, /* a connected component has no constrained vertex:
+                                     the system is singular */
+  EL_ERR_DEGENERATE,         /* the mesh has no triangle of non-zero area */
+  EL_ERR_FACTORIZATION,      /* CHOLMOD / UMFPACK failed for another reason */
+  EL_ERR_SINGULAR,           /* the system matrix is numerically singular */
+  EL_ERR_NO_MEMORY,          /* an allocation failed (the message says how much) */
+  EL_ERR_UNSUPPORTED,        /* a combination the engine does not implement */
+  EL_ERR_SIZE_MISMATCH       /* an array does not match the bound mesh */
+} ElStatus;
+
+/* Filled by every call that can fail. `message` is a sentence a user can act on, e.g.
+ * "connected component containing vertex 1207 (812 vertices) has no fixed or handle
+ * vertex; add one of its vertices to a group". */
+typedef struct ElError {
+  ElStatus status;
+  char message[256];
+} ElError;
+
+/* Short stable name of a status ("EL_ERR_SINGULAR"). Never NULL. */
+const char *el_status_name(ElStatus status);
+
+/* ------------------------------------------------------------------------------------ */
+/* Options                                                                              */
+
+typedef enum ElLaplacian {
+  EL_LAPLACIAN_CONSTANT = 0,      /* graph Laplacian, weight 1 (seed eq. 42) */
+  EL_LAPLACIAN_UMBRELLA = 1,      /* 1/deg(i) (44) */
+  EL_LAPLACIAN_FUJIWARA = 2,      /* 2 / (E_i |e_ij|), E_i = sum_j |e_ij| (43) */
+  EL_LAPLACIAN_COTAN_VORONOI = 3, /* (cot a + cot b) / (2 A_i), mixed Voronoi area (45-46) */
+  EL_LAPLACIAN_MEAN_VALUE = 4,    /* (tan(t1/2) + tan(t2/2)) / |e_ij| (47) */
+  EL_LAPLACIAN_COTAN = 5          /* cot a + cot b, no area (48); the default */
+} ElLaplacian;
+#define EL_LAPLACIAN_COUNT 6
+
+typedef enum ElEnergy {
+  EL_ENERGY_MEMBRANE = 0,
+  EL_ENERGY_BENDING = 1,
+  EL_ENERGY_COMBINED = 2,
+  EL_ENERGY_TOTAL_CURVATURE = 3
+} ElEnergy;
+
+typedef enum ElConstraintMode {
+  EL_CONSTRAINT_HARD = 0,
+  EL_CONSTRAINT_SOFT = 1
+} ElConstraintMode;
+
+typedef enum ElSolver {
+  EL_SOLVER_DIRECT = 0,   /* factor once at bind: CHOLMOD if symmetric, UMFPACK otherwise */
+  EL_SOLVER_ITERATIVE = 1 /* GMRES (hard) / LSQR (soft), the seed's solvers */
+} ElSolver;
+
+typedef enum ElDetail {
+  EL_DETAIL_NONE = 0, /* linear: one solve per deform */
+  EL_DETAIL_DEND = 1, /* seed IV.2.1.1: rotate the rest Laplacian coordinates, iterate */
+  EL_DETAIL_ARAP = 2  /* reserved: returns EL_ERR_UNSUPPORTED in this version */
+} ElDetail;
+
+typedef enum ElRole {
+  EL_ROLE_FREE = 0,
+  EL_ROLE_FIXED = 1,
+  EL_ROLE_HANDLE = 2
+} ElRole;
+
+typedef struct ElParams {
+  ElLaplacian laplacian;   /* default EL_LAPLACIAN_COTAN */
+  ElEnergy energy;         /* default EL_ENERGY_BENDING */
+  double stretch;          /* k_s of COMBINED, >= 0, default 1 */
+  double bend;             /* k_b of COMBINED, >= 0, default 1; k_s + k_b > 0 */
+  ElConstraintMode constraint; /* default HARD */
+  /* lambda of soft constraints, > 0, default 1e3. Relative: the penalty added is
+   * lambda * w_i * mean(|diag A|), so the same value behaves alike on any mesh scale. */
+  double soft_strength;
+  ElSolver solver;         /* default DIRECT */
+  double tolerance;        /* iterative: relative residual, default 1e-5 (seed GMRES) */
+  int max_iterations;      /* iterative: cap, default 50 (seed); GMRES restarts every 50 */
+  /* Direct solver falls back to the iterative one when the factorization runs out of
+   * memory or fails (reported in ElBindInfo). Default 1. */
+  int allow_fallback;
+  ElDetail detail;         /* default NONE */
+  int detail_iterations;   /* DEND: max outer iterations per deform, default 10 */
+  double detail_tolerance; /* DEND: stop when |X'k - X'k-1| <= tol * bbox diagonal, 1e-3 */
+  double detail_strength;  /* DEND: lambda_2, relative like soft_strength, default 1 */
+} ElParams;
+
+/* Fills `params` with the defaults documented above. */
+void el_params_default(ElParams *params);
+
+/* ------------------------------------------------------------------------------------ */
+/* Bind                                                                                 */
+
+typedef struct ElMeshInput {
+  int num_verts;
+  const double *rest_co; /* 3 * num_verts, xyz interleaved */
+  int num_tris;
+  const int *tris;       /* 3 * num_tris vertex indices (any orientation, consistent per
+                            component for DEND); degenerate triangles are allowed */
+  const unsigned char *roles; /* num_verts ElRole values */
+  const double *weights; /* num_verts weights in [0, 1] (soft penalty scale), or NULL = 1 */
+} ElMeshInput;
+
+typedef struct ElBind ElBind; /* opaque */
+
+/* Builds topology, Laplacian, curvature and energy, applies the constraint mode and
+ * factors the system. On failure returns NULL-equivalent status, sets *r_bind = NULL,
+ * fills `err` (which may be NULL) and frees everything it allocated. Vertices that belong
+ * to no triangle ("loose") are not part of the system: a deform passes them through
+ * (constrained: their target; free: their rest position). */
+ElStatus el_bind(const ElMeshInput *mesh, const ElParams *params, ElBind **r_bind,
+                 ElError *err);
+
+void el_bind_free(ElBind *bind);
+
+typedef struct ElBindInfo {
+  int num_verts, num_tris;
+  int num_fixed, num_handle, num_free, num_loose;
+  int num_components;
+  int symmetric;          /* the (reduced) system matrix is symmetric */
+  int factorized;         /* 1 direct factor present, 0 iterative */
+  int used_cholmod;       /* 1 CHOLMOD (LL^T), 0 UMFPACK (LU) or none */
+  int fell_back;          /* direct requested, iterative used (see fallback_reason) */
+  char fallback_reason[160];
+  long long system_size;  /* unknowns per coordinate */
+  long long system_nnz;   /* nonzeros of the system matrix */
+  long long factor_nnz;   /* nonzeros of the factor(s), 0 if none */
+  size_t memory_bytes;    /* approximate memory held by the handle */
+  double bind_seconds;    /* wall time of el_bind */
+} ElBindInfo;
+
+ElStatus el_bind_info(const ElBind *bind, ElBindInfo *r_info);
+
+/* ------------------------------------------------------------------------------------ */
+/* Deform                                                                               */
+
+typedef struct ElDeformInfo {
+  int iterations;         /* iterative solver iterations (sum over coordinates), 0 direct */
+  double residual;        /* final relative residual (max over coordinates), 0 direct */
+  int converged;          /* iterative: reached tolerance; direct: 1 */
+  int detail_iterations;  /* DEND outer iterations done */
+  double seconds;
+} ElDeformInfo;
+
+/* targets: 3 * num_verts positions; only the entries of FIXED and HANDLE vertices are
+ * read (free entries may hold anything, even NaN). r_positions: 3 * num_verts output, all
+ * vertices (may alias targets). Never allocates. On error r_positions is left untouched.
+ * Iterative solves that stop at max_iterations return EL_OK with info->converged = 0.
+ * DEND warm-starts from the previous deform of the same handle. info may be NULL. */
+ElStatus el_deform(ElBind *bind, const double *targets, double *r_positions,
+                   ElDeformInfo *info, ElError *err);
+
+/* Same, for float arrays (Blender's vertex coordinates); computation is in double. */
+ElStatus el_deform_float(ElBind *bind, const float *targets, float *r_positions,
+                         ElDeformInfo *info, ElError *err);
+
+/* Forget the DEND warm start (next deform starts from the linear solution). */
+void el_bind_reset_warm_start(ElBind *bind);
+
+/* ------------------------------------------------------------------------------------ */
+/* Building blocks, exposed for tests, the CLI and diagnostics. All allocate nothing the
+ * caller must free except where stated; all validate their input like el_bind.        */
+
+/* Opaque CSC sparse matrix (values double). */
+typedef struct ElSparse ElSparse;
+void el_sparse_free(ElSparse *m);
+int el_sparse_rows(const ElSparse *m);
+int el_sparse_cols(const ElSparse *m);
+long long el_sparse_nnz(const ElSparse *m);
+double el_sparse_get(const ElSparse *m, int row, int col); /* 0 if not stored */
+/* y = M x (x has cols entries, y rows entries). */
+void el_sparse_mul_vec(const ElSparse *m, const double *x, double *y);
+
+/* The Laplacian of the given type on a mesh (roles/weights ignored). Caller frees. */
+ElStatus el_laplacian(const ElMeshInput *mesh, ElLaplacian type, ElSparse **r_L,
+                      ElError *err);
+
+/* The energy operator A of `params` (constraints ignored). Caller frees. */
+ElStatus el_energy_operator(const ElMeshInput *mesh, const ElParams *params, ElSparse **r_A,
+                            ElError *err);
+
+/* Per-vertex curvature of the rest mesh, each array num_verts long (any may be NULL):
+ * mean curvature H = |Lvor X| / 2 from the cotangent/Voronoi Laplacian, signed positive
+ * where Lvor X points against the area-weighted vertex normal (a sphere with outward
+ * triangles has H = +1/r); Gaussian curvature K by angle defect over the mixed area
+ * (boundary vertices use pi instead of 2 pi); G = max(H^2 - K, 0), set to 0 on boundary
+ * and loose vertices; the mixed Voronoi area A_i. */
+ElStatus el_curvature(const ElMeshInput *mesh, double *r_H, double *r_K, double *r_G,
+                      double *r_area, ElError *err);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ELASTICA_H */

@@ -1,0 +1,82 @@
+/*
+ * internal.h - shared declarations between the engine's source files. Not installed.
+ *
+ * Matrices are CHOLMOD sparse matrices (cholmod_l_*, SuiteSparse_long indices, real,
+ * packed, sorted, stype 0 = unsymmetric storage) owned by the caller and created with the
+ * caller's cholmod_common; every handle owns one cholmod_common (no global state).
+ */
+#ifndef ELASTICA_INTERNAL_H
+#define ELASTICA_INTERNAL_H
+
+#include "elastica.h"
+
+#include <suitesparse/cholmod.h>
+
+/* ---- errors (error.c) --------------------------------------------------------------- */
+/* Sets err (if not NULL) and returns status. printf-style message. */
+ElStatus el_error_set(ElError *err, ElStatus status, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+void el_error_clear(ElError *err);
+
+/* ---- input validation (validate.c) -------------------------------------------------- */
+/* Checks counts, NULL pointers, index ranges, finite coordinates, roles, weights.
+ * require_roles: also checks roles/weights arrays (bind), not for el_laplacian. */
+ElStatus el_validate_mesh(const ElMeshInput *mesh, int require_roles, ElError *err);
+ElStatus el_validate_params(const ElParams *params, ElError *err);
+
+/* ---- topology (topology.c) ---------------------------------------------------------- */
+typedef struct ElTopology {
+  int num_verts, num_tris;
+  const int *tris;        /* borrowed: 3 * num_tris */
+  /* vertex -> incident corners, CSR: corners of vertex v are
+   * vert_corners[vert_corner_start[v] .. vert_corner_start[v+1]), corner c = 3 * t + k */
+  int *vert_corner_start; /* num_verts + 1 */
+  int *vert_corners;      /* 3 * num_tris */
+  /* vertex -> neighbour vertices (unique, sorted), CSR */
+  int *vert_adj_start;    /* num_verts + 1 */
+  int *vert_adj;
+  int *component;         /* per vertex, 0..num_components-1, -1 for loose vertices */
+  int num_components;
+  int *component_size;    /* num_components */
+  unsigned char *is_boundary; /* vertex on a boundary or non-manifold edge */
+  int num_loose;
+} ElTopology;
+
+ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError *err);
+void el_topology_free(ElTopology *topo);
+
+/* ---- geometry helpers (geometry.c) -------------------------------------------------- */
+/* Guarded cotangent of the angle between a and b: dot / max(|a x b|, eps), clamped to
+ * [-EL_COT_MAX, EL_COT_MAX]. */
+#define EL_COT_MAX 1.0e4
+double el_cot(const double a[3], const double b[3]);
+/* Mixed Voronoi area per vertex (Meyer et al. 2003), floored at EL_AREA_FLOOR * mean. */
+#define EL_AREA_FLOOR 1.0e-8
+void el_mixed_area(const ElTopology *topo, const double *co, double *r_area);
+
+/* ---- operators ---------------------------------------------------------------------- */
+/* laplacian.c: num_verts x num_verts, rows of loose vertices are empty. */
+cholmod_sparse *el_build_laplacian(const ElTopology *topo, const double *co, ElLaplacian type,
+                                   cholmod_common *cc, ElError *err);
+/* curvature.c: arrays of num_verts (any may be NULL). */
+ElStatus el_build_curvature(const ElTopology *topo, const double *co, double *r_H,
+                            double *r_K, double *r_G, double *r_area, ElError *err);
+/* energy.c: A from L (see elastica.h). Also returns the Laplacian it used if r_L != NULL
+ * (caller frees). */
+cholmod_sparse *el_build_energy(const ElTopology *topo, const double *co,
+                                const ElParams *params, cholmod_sparse **r_L,
+                                cholmod_common *cc, ElError *err);
+/* Is A numerically symmetric (|A - A^T| <= 1e-12 * max|A|)? */
+int el_sparse_is_symmetric(const cholmod_sparse *A, cholmod_common *cc);
+
+/* sparse.c: the public ElSparse wraps a cholmod_sparse and its own cholmod_common. */
+ElSparse *el_sparse_wrap(cholmod_sparse *A, cholmod_common *cc_owned);
+
+/* Starts a cholmod_common with the engine's settings (supernodal, METIS/AMD ordering,
+ * errors reported through status, not printed). */
+void el_cholmod_start(cholmod_common *cc);
+
+#endif /* ELASTICA_INTERNAL_H */
