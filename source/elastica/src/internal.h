@@ -34,7 +34,8 @@ typedef struct ElTopology {
   /* vertex -> incident corners, CSR: corners of vertex v are
    * vert_corners[vert_corner_start[v] .. vert_corner_start[v+1]), corner c = 3 * t + k */
   int *vert_corner_start; /* num_verts + 1 */
-  int *vert_corners;      /* 3 * num_tris */
+  int *vert_corners;      /* 3 * num_tris allocated; triangles with a repeated vertex
+                             index are skipped, so vert_corner_start[num_verts] may be less */
   /* vertex -> neighbour vertices (unique, sorted), CSR */
   int *vert_adj_start;    /* num_verts + 1 */
   int *vert_adj;
@@ -42,7 +43,7 @@ typedef struct ElTopology {
   int num_components;
   int *component_size;    /* num_components */
   unsigned char *is_boundary; /* vertex on a boundary or non-manifold edge */
-  int num_loose;
+  int num_loose;          /* vertices in no non-degenerate triangle */
 } ElTopology;
 
 ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError *err);
@@ -56,6 +57,11 @@ double el_cot(const double a[3], const double b[3]);
 /* Mixed Voronoi area per vertex (Meyer et al. 2003), floored at EL_AREA_FLOOR * mean. */
 #define EL_AREA_FLOOR 1.0e-8
 void el_mixed_area(const ElTopology *topo, const double *co, double *r_area);
+/* EL_ERR_DEGENERATE (err set) when no triangle has a non-zero area, else EL_OK. Called by
+ * el_build_laplacian and el_build_curvature (so also by el_build_energy). */
+ElStatus el_mesh_check_area(const ElTopology *topo, const double *co, ElError *err);
+/* Mean length of the unique edges, 0 if none. */
+double el_mean_edge_length(const ElTopology *topo, const double *co);
 
 /* ---- operators ---------------------------------------------------------------------- */
 /* laplacian.c: num_verts x num_verts, rows of loose vertices are empty. */
@@ -72,11 +78,16 @@ cholmod_sparse *el_build_energy(const ElTopology *topo, const double *co,
 /* Is A numerically symmetric (|A - A^T| <= 1e-12 * max|A|)? */
 int el_sparse_is_symmetric(const cholmod_sparse *A, cholmod_common *cc);
 
-/* sparse.c: the public ElSparse wraps a cholmod_sparse and its own cholmod_common. */
+/* sparse.c: the public ElSparse wraps a cholmod_sparse and its own cholmod_common.
+ * Takes ownership of both (cc_owned malloc'ed and started); on failure frees both and
+ * returns NULL. */
 ElSparse *el_sparse_wrap(cholmod_sparse *A, cholmod_common *cc_owned);
 
 /* Starts a cholmod_common with the engine's settings (supernodal, METIS/AMD ordering,
  * errors reported through status, not printed). */
 void el_cholmod_start(cholmod_common *cc);
+/* energy.c: turns a failed CHOLMOD call (cc->status) into EL_ERR_NO_MEMORY or
+ * EL_ERR_FACTORIZATION with a message "... <what> ..."; returns the status. */
+ElStatus el_cholmod_error(const cholmod_common *cc, ElError *err, const char *what);
 
 #endif /* ELASTICA_INTERNAL_H */

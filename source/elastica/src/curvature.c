@@ -1,0 +1,126 @@
+/*
+ * curvature.c - discrete curvatures of the rest mesh (Meyer et al. 2003; seed eqs. 51-52).
+ *
+ * Per vertex i (loose vertices get 0 everywhere):
+ *   A_i  mixed Voronoi area (el_mixed_area);
+ *   H_i  = |(Lvor X)_i| / 2 with Lvor the cotangent/Voronoi Laplacian, so that on a sphere
+ *        of radius r H = 1/r. Sign: + where Lvor X points against the area-weighted vertex
+ *        normal N_i = sum of the (unnormalized) face normals at i, in the winding of the
+ *        triangles; - where it points along it;
+ *   K_i  = (2 pi - sum of the angles at i) / A_i, with pi instead of 2 pi at boundary
+ *        vertices (topology is_boundary);
+ *   G_i  = max(H_i^2 - K_i, 0), and 0 at boundary vertices.
+ * Rounding noise is snapped to exact zeros so that a flat region has H = K = G = 0
+ * exactly (the TOTAL_CURVATURE energy then equals BENDING there):
+ *   H_i = 0 when |(Lvor X)_i| <= H_SNAP * sum_j |Lvor_ij| |x_j - x_i| (the magnitude of the
+ *        terms that cancel), K_i = 0 when |angle defect| <= K_SNAP radians.
+ * Angles come from atan2(|a x b|, a.b), exact to rounding even for needle triangles; a
+ * zero-length edge gives the angle 0.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#define H_SNAP 1.0e-10
+#define K_SNAP 1.0e-12
+
+ElStatus el_build_curvature(const ElTopology *topo, const double *co, double *r_H,
+                            double *r_K, double *r_G, double *r_area, ElError *err)
+{
+  if (topo == NULL || co == NULL) {
+    return el_error_set(err, EL_ERR_INVALID_ARGUMENT,
+                        "internal error: el_build_curvature called with a NULL argument");
+  }
+  ElStatus st = el_mesh_check_area(topo, co, err);
+  if (st != EL_OK) {
+    return st;
+  }
+  const int nv = topo->num_verts;
+  /* area, angle sum, term magnitude (nv each), Lvor X and normal (3 nv each) */
+  const size_t bytes = 9 * (size_t)nv * sizeof(double);
+  double *work = calloc(9 * (size_t)nv, sizeof(double));
+  if (work == NULL) {
+    return el_error_set(err, EL_ERR_NO_MEMORY,
+                        "out of memory computing curvatures (%zu bytes)", bytes);
+  }
+  double *area = work, *angle = work + nv, *mag = work + 2 * (size_t)nv;
+  double *lx = work + 3 * (size_t)nv, *nrm = work + 6 * (size_t)nv;
+
+  el_mixed_area(topo, co, area);
+  for (int t = 0; t < topo->num_tris; t++) {
+    const int *tv = topo->tris + 3 * t;
+    if (tv[0] == tv[1] || tv[1] == tv[2] || tv[0] == tv[2]) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      const int o = tv[k], i = tv[(k + 1) % 3], j = tv[(k + 2) % 3];
+      const double *po = co + 3 * (size_t)o, *pi = co + 3 * (size_t)i,
+                   *pj = co + 3 * (size_t)j;
+      const double ea[3] = {pi[0] - po[0], pi[1] - po[1], pi[2] - po[2]};
+      const double eb[3] = {pj[0] - po[0], pj[1] - po[1], pj[2] - po[2]};
+      const double cr[3] = {ea[1] * eb[2] - ea[2] * eb[1], ea[2] * eb[0] - ea[0] * eb[2],
+                            ea[0] * eb[1] - ea[1] * eb[0]};
+      const double crn = sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+      const double d = ea[0] * eb[0] + ea[1] * eb[1] + ea[2] * eb[2];
+      /* angle at o, and the face normal (same for all three corners) */
+      angle[o] += atan2(crn, d);
+      for (int c = 0; c < 3; c++) {
+        nrm[3 * (size_t)o + c] += cr[c];
+      }
+      /* cot of the angle at o weights the edge (i, j) in rows i and j */
+      const double w = el_cot(ea, eb);
+      const double dij[3] = {pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]};
+      const double len = sqrt(dij[0] * dij[0] + dij[1] * dij[1] + dij[2] * dij[2]);
+      const double wi = w / (2.0 * area[i]), wj = w / (2.0 * area[j]);
+      for (int c = 0; c < 3; c++) {
+        lx[3 * (size_t)i + c] += wi * dij[c];
+        lx[3 * (size_t)j + c] -= wj * dij[c];
+      }
+      mag[i] += fabs(wi) * len;
+      mag[j] += fabs(wj) * len;
+    }
+  }
+
+  for (int v = 0; v < nv; v++) {
+    double H = 0.0, K = 0.0, G = 0.0;
+    if (topo->component[v] >= 0) {
+      const double *l = lx + 3 * (size_t)v, *n = nrm + 3 * (size_t)v;
+      const double ln = sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+      if (ln > H_SNAP * mag[v]) {
+        H = 0.5 * ln;
+        if (l[0] * n[0] + l[1] * n[1] + l[2] * n[2] > 0.0) {
+          H = -H;
+        }
+      }
+      const double full = topo->is_boundary[v] ? M_PI : 2.0 * M_PI;
+      const double defect = full - angle[v];
+      if (fabs(defect) > K_SNAP) {
+        K = defect / area[v];
+      }
+      if (!topo->is_boundary[v]) {
+        G = fmax(H * H - K, 0.0);
+      }
+    }
+    if (r_H != NULL) {
+      r_H[v] = H;
+    }
+    if (r_K != NULL) {
+      r_K[v] = K;
+    }
+    if (r_G != NULL) {
+      r_G[v] = G;
+    }
+    if (r_area != NULL) {
+      r_area[v] = area[v];
+    }
+  }
+  free(work);
+  el_error_clear(err);
+  return EL_OK;
+}

@@ -1,0 +1,218 @@
+/*
+ * energy.c - energy operators A built from the Laplacian, and CHOLMOD helpers.
+ *
+ * From elastica.h, with L the chosen Laplacian (L * 1 = 0, so A * 1 = 0 for all):
+ *   MEMBRANE          A = -L
+ *   BENDING           A = L * L
+ *   COMBINED          A = -k_s L + k_b L * L          (k_s = params->stretch, k_b = bend)
+ *   TOTAL_CURVATURE   A = L * L + 2 Gs L,  Gs = diag(s_i G_i),
+ *                     G_i = max(H_i^2 - K_i, 0) of the rest mesh (curvature.c),
+ *                     s_i = L_ii / Lvor_ii, Lvor the cotangent/Voronoi Laplacian
+ *                     (s_i = 1 if either diagonal is 0; s_i = 1 when L is Lvor).
+ * All results are real, packed, sorted, stype 0. Products use cholmod_l_ssmult, sums
+ * cholmod_l_add, row scaling cholmod_l_scale.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+void el_cholmod_start(cholmod_common *cc)
+{
+  cholmod_l_start(cc);
+  cc->supernodal = CHOLMOD_SUPERNODAL;
+  cc->print = 0;            /* never print: errors are reported through cc->status */
+  cc->error_handler = NULL; /* and turned into ElError by the caller */
+  /* Orderings: CHOLMOD's defaults (AMD, then METIS if it helps) are kept. */
+}
+
+ElStatus el_cholmod_error(const cholmod_common *cc, ElError *err, const char *what)
+{
+  if (cc->status == CHOLMOD_OUT_OF_MEMORY) {
+    return el_error_set(err, EL_ERR_NO_MEMORY,
+                        "out of memory %s (CHOLMOD had %zu bytes in use); try a smaller "
+                        "mesh or free memory",
+                        what, (size_t)cc->memory_inuse);
+  }
+  return el_error_set(err, EL_ERR_FACTORIZATION, "CHOLMOD failed %s (status %d)", what,
+                      cc->status);
+}
+
+/* Diagonal entry (i, i) of a sorted CSC matrix, 0 if not stored. */
+static double diag_entry(const cholmod_sparse *A, SuiteSparse_long i)
+{
+  const SuiteSparse_long *Ap = A->p, *Ai = A->i;
+  const double *Ax = A->x;
+  SuiteSparse_long lo = Ap[i], hi = Ap[i + 1];
+  while (lo < hi) {
+    const SuiteSparse_long mid = lo + (hi - lo) / 2;
+    if (Ai[mid] < i) {
+      lo = mid + 1;
+    }
+    else if (Ai[mid] > i) {
+      hi = mid;
+    }
+    else {
+      return Ax[mid];
+    }
+  }
+  return 0.0;
+}
+
+/* C = alpha A + beta B. */
+static cholmod_sparse *add_scaled(cholmod_sparse *A, cholmod_sparse *B, double alpha,
+                                  double beta, cholmod_common *cc)
+{
+  double a[2] = {alpha, 0.0}, b[2] = {beta, 0.0};
+  return cholmod_l_add(A, B, a, b, 1, 1, cc);
+}
+
+/* Gs L for TOTAL_CURVATURE, or NULL with err set. */
+static cholmod_sparse *curvature_term(const ElTopology *topo, const double *co,
+                                      ElLaplacian type, cholmod_sparse *L,
+                                      cholmod_common *cc, ElError *err)
+{
+  const int nv = topo->num_verts;
+  double *G = malloc((size_t)nv * sizeof(double));
+  if (G == NULL) {
+    el_error_set(err, EL_ERR_NO_MEMORY,
+                 "out of memory building the total curvature energy (%zu bytes)",
+                 (size_t)nv * sizeof(double));
+    return NULL;
+  }
+  if (el_build_curvature(topo, co, NULL, NULL, G, NULL, err) != EL_OK) {
+    free(G);
+    return NULL;
+  }
+  cholmod_dense *S = cholmod_l_allocate_dense((size_t)nv, 1, (size_t)nv, CHOLMOD_REAL, cc);
+  cholmod_sparse *GL = cholmod_l_copy_sparse(L, cc);
+  cholmod_sparse *Lvor = NULL;
+  if (S == NULL || GL == NULL) {
+    goto cholmod_fail;
+  }
+  if (type != EL_LAPLACIAN_COTAN_VORONOI) {
+    Lvor = el_build_laplacian(topo, co, EL_LAPLACIAN_COTAN_VORONOI, cc, err);
+    if (Lvor == NULL) {
+      goto fail; /* err already set */
+    }
+  }
+  double *s = S->x;
+  for (int i = 0; i < nv; i++) {
+    double scale = 1.0;
+    if (Lvor != NULL) {
+      const double li = diag_entry(L, i), vi = diag_entry(Lvor, i);
+      if (li != 0.0 && vi != 0.0) {
+        scale = li / vi;
+      }
+    }
+    s[i] = scale * G[i];
+  }
+  if (!cholmod_l_scale(S, CHOLMOD_ROW, GL, cc)) {
+    goto cholmod_fail;
+  }
+  free(G);
+  cholmod_l_free_dense(&S, cc);
+  cholmod_l_free_sparse(&Lvor, cc);
+  return GL;
+
+cholmod_fail:
+  el_cholmod_error(cc, err, "building the total curvature energy");
+fail:
+  free(G);
+  cholmod_l_free_dense(&S, cc);
+  cholmod_l_free_sparse(&GL, cc);
+  cholmod_l_free_sparse(&Lvor, cc);
+  return NULL;
+}
+
+cholmod_sparse *el_build_energy(const ElTopology *topo, const double *co,
+                                const ElParams *params, cholmod_sparse **r_L,
+                                cholmod_common *cc, ElError *err)
+{
+  if (topo == NULL || co == NULL || params == NULL || cc == NULL) {
+    el_error_set(err, EL_ERR_INVALID_ARGUMENT,
+                 "internal error: el_build_energy called with a NULL argument");
+    return NULL;
+  }
+  if (el_validate_params(params, err) != EL_OK) {
+    return NULL;
+  }
+  cholmod_sparse *L = el_build_laplacian(topo, co, params->laplacian, cc, err);
+  if (L == NULL) {
+    return NULL;
+  }
+  cholmod_sparse *A = NULL, *LL = NULL, *GL = NULL;
+  const char *what = "building the energy operator";
+  switch (params->energy) {
+    case EL_ENERGY_MEMBRANE:
+      A = add_scaled(L, L, -1.0, 0.0, cc);
+      break;
+    case EL_ENERGY_BENDING:
+      A = cholmod_l_ssmult(L, L, 0, 1, 1, cc);
+      break;
+    case EL_ENERGY_COMBINED:
+      LL = cholmod_l_ssmult(L, L, 0, 1, 1, cc);
+      if (LL != NULL) {
+        A = add_scaled(L, LL, -params->stretch, params->bend, cc);
+      }
+      break;
+    case EL_ENERGY_TOTAL_CURVATURE:
+      GL = curvature_term(topo, co, params->laplacian, L, cc, err);
+      if (GL == NULL) {
+        cholmod_l_free_sparse(&L, cc);
+        return NULL; /* err set */
+      }
+      LL = cholmod_l_ssmult(L, L, 0, 1, 1, cc);
+      if (LL != NULL) {
+        A = add_scaled(LL, GL, 1.0, 2.0, cc);
+      }
+      break;
+  }
+  cholmod_l_free_sparse(&LL, cc);
+  cholmod_l_free_sparse(&GL, cc);
+  if (A == NULL) {
+    el_cholmod_error(cc, err, what);
+    cholmod_l_free_sparse(&L, cc);
+    return NULL;
+  }
+  if (r_L != NULL) {
+    *r_L = L;
+  }
+  else {
+    cholmod_l_free_sparse(&L, cc);
+  }
+  el_error_clear(err);
+  return A;
+}
+
+int el_sparse_is_symmetric(const cholmod_sparse *A, cholmod_common *cc)
+{
+  if (A == NULL || A->nrow != A->ncol) {
+    return 0;
+  }
+  if (A->stype != 0) {
+    return 1; /* symmetric storage */
+  }
+  cholmod_sparse *Am = (cholmod_sparse *)A; /* CHOLMOD's API is not const-correct */
+  cholmod_sparse *AT = cholmod_l_transpose(Am, 1, cc);
+  if (AT == NULL) {
+    return 0;
+  }
+  cholmod_sparse *D = add_scaled(Am, AT, 1.0, -1.0, cc);
+  cholmod_l_free_sparse(&AT, cc);
+  if (D == NULL) {
+    return 0;
+  }
+  const SuiteSparse_long *Ap = A->p;
+  const double *Ax = A->x, *Dx = D->x;
+  const SuiteSparse_long *Dp = D->p;
+  double amax = 0.0, dmax = 0.0;
+  for (SuiteSparse_long k = 0; k < Ap[A->ncol]; k++) {
+    amax = fmax(amax, fabs(Ax[k]));
+  }
+  for (SuiteSparse_long k = 0; k < Dp[D->ncol]; k++) {
+    dmax = fmax(dmax, fabs(Dx[k]));
+  }
+  cholmod_l_free_sparse(&D, cc);
+  return dmax <= 1.0e-12 * amax;
+}

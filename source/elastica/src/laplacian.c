@@ -1,0 +1,245 @@
+/*
+ * laplacian.c - the six Laplacian discretizations of METHOD.md (seed eqs. 42-48).
+ *
+ * Convention (elastica.h): L_ij is the edge weight of the discretization, L_ii is minus
+ * the sum of the off-diagonal entries of row i, so every row sums to zero (L * 1 = 0).
+ * The output is an n x n cholmod_sparse (real, packed, sorted, stype 0) assembled from a
+ * cholmod_triplet (duplicates summed). Rows and columns of loose vertices (in no
+ * non-degenerate triangle) are empty; triangles with a repeated index are skipped.
+ *
+ *   CONSTANT        L_ij = 1 for every unique edge, L_ii = -deg(i)            (42)
+ *   UMBRELLA        L_ij = 1 / deg(i), L_ii = -1                               (44)
+ *   FUJIWARA        L_ij = 2 / (E_i |e_ij|), E_i = sum_j |e_ij|                (43)
+ *   COTAN           L_ij = sum over the triangles containing edge ij of cot of the angle
+ *                   opposite the edge (boundary edge: one angle, non-manifold: all) (48)
+ *   COTAN_VORONOI   row i of COTAN divided by 2 A_i, A_i the mixed Voronoi area, so that
+ *                   (L X)_i = -2 H_i n_i (Meyer et al. 2003)                   (45-46)
+ *   MEAN_VALUE      L_ij = sum over the triangles at v_i containing edge ij of
+ *                   tan(theta/2) / |e_ij|, theta the angle at v_i of that triangle, with
+ *                   tan(theta/2) = |a x b| / (|a||b| + a.b) (stable form)      (47)
+ * COTAN and CONSTANT are symmetric; the others are not in general.
+ *
+ * Guards (all weights are finite for any finite input):
+ *   - the mesh must have a triangle of non-zero area (EL_ERR_DEGENERATE otherwise);
+ *   - cotangents come from el_cot: clamped to +-EL_COT_MAX, 0 at a zero-length edge;
+ *   - zero-length edges: every edge length used as a divisor (FUJIWARA, MEAN_VALUE) is
+ *     floored at EDGE_FLOOR times the mean edge length of the mesh; E_i is the sum of
+ *     floored lengths. A mean-value corner with a zero-length edge has no defined angle and
+ *     contributes 0; an angle of pi gives tan(theta/2) clamped to EL_COT_MAX;
+ *   - the mixed areas are floored (el_mixed_area, EL_AREA_FLOOR times the mean area).
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+#define EDGE_FLOOR 1.0e-6
+
+typedef struct Assembly {
+  cholmod_triplet *T;
+  double *diag; /* accumulates -sum_j L_ij per row */
+} Assembly;
+
+static void put(Assembly *a, int i, int j, double w)
+{
+  cholmod_triplet *T = a->T;
+  SuiteSparse_long *ti = T->i, *tj = T->j;
+  double *tx = T->x;
+  ti[T->nnz] = i;
+  tj[T->nnz] = j;
+  tx[T->nnz] = w;
+  T->nnz++;
+  a->diag[i] -= w;
+}
+
+static double dist3(const double *a, const double *b)
+{
+  const double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
+  return sqrt(x * x + y * y + z * z);
+}
+
+static void graph_weights(const ElTopology *topo, const double *co, ElLaplacian type,
+                          double len_floor, Assembly *a)
+{
+  for (int i = 0; i < topo->num_verts; i++) {
+    const int begin = topo->vert_adj_start[i], end = topo->vert_adj_start[i + 1];
+    const int deg = end - begin;
+    if (deg == 0) {
+      continue;
+    }
+    double e_sum = 0.0;
+    if (type == EL_LAPLACIAN_FUJIWARA) {
+      for (int p = begin; p < end; p++) {
+        e_sum += fmax(dist3(co + 3 * (size_t)i, co + 3 * (size_t)topo->vert_adj[p]),
+                      len_floor);
+      }
+    }
+    for (int p = begin; p < end; p++) {
+      const int j = topo->vert_adj[p];
+      double w;
+      if (type == EL_LAPLACIAN_CONSTANT) {
+        w = 1.0;
+      }
+      else if (type == EL_LAPLACIAN_UMBRELLA) {
+        w = 1.0 / deg;
+      }
+      else { /* FUJIWARA */
+        const double len = fmax(dist3(co + 3 * (size_t)i, co + 3 * (size_t)j), len_floor);
+        w = 2.0 / (e_sum * len);
+      }
+      put(a, i, j, w);
+    }
+  }
+}
+
+static void cotan_weights(const ElTopology *topo, const double *co, const double *area,
+                          Assembly *a)
+{
+  for (int t = 0; t < topo->num_tris; t++) {
+    const int *tv = topo->tris + 3 * t;
+    if (tv[0] == tv[1] || tv[1] == tv[2] || tv[0] == tv[2]) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      /* Angle at corner k is opposite the edge (i, j) = (k+1, k+2). */
+      const int o = tv[k], i = tv[(k + 1) % 3], j = tv[(k + 2) % 3];
+      const double *po = co + 3 * (size_t)o, *pi = co + 3 * (size_t)i,
+                   *pj = co + 3 * (size_t)j;
+      const double ea[3] = {pi[0] - po[0], pi[1] - po[1], pi[2] - po[2]};
+      const double eb[3] = {pj[0] - po[0], pj[1] - po[1], pj[2] - po[2]};
+      const double c = el_cot(ea, eb);
+      if (area != NULL) {
+        put(a, i, j, c / (2.0 * area[i]));
+        put(a, j, i, c / (2.0 * area[j]));
+      }
+      else {
+        put(a, i, j, c);
+        put(a, j, i, c);
+      }
+    }
+  }
+}
+
+static void mean_value_weights(const ElTopology *topo, const double *co, double len_floor,
+                               Assembly *a)
+{
+  for (int t = 0; t < topo->num_tris; t++) {
+    const int *tv = topo->tris + 3 * t;
+    if (tv[0] == tv[1] || tv[1] == tv[2] || tv[0] == tv[2]) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      const int i = tv[k], j = tv[(k + 1) % 3], l = tv[(k + 2) % 3];
+      const double *pi = co + 3 * (size_t)i, *pj = co + 3 * (size_t)j,
+                   *pl = co + 3 * (size_t)l;
+      const double e1[3] = {pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]};
+      const double e2[3] = {pl[0] - pi[0], pl[1] - pi[1], pl[2] - pi[2]};
+      const double n1 = sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+      const double n2 = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+      const double cx = e1[1] * e2[2] - e1[2] * e2[1];
+      const double cy = e1[2] * e2[0] - e1[0] * e2[2];
+      const double cz = e1[0] * e2[1] - e1[1] * e2[0];
+      const double cr = sqrt(cx * cx + cy * cy + cz * cz);
+      const double den = n1 * n2 + (e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2]);
+      double tan_half;
+      if (n1 == 0.0 || n2 == 0.0) {
+        tan_half = 0.0;
+      }
+      else if (den > 0.0 && cr < EL_COT_MAX * den) {
+        tan_half = cr / den;
+      }
+      else {
+        tan_half = EL_COT_MAX;
+      }
+      put(a, i, j, tan_half / fmax(n1, len_floor));
+      put(a, i, l, tan_half / fmax(n2, len_floor));
+    }
+  }
+}
+
+cholmod_sparse *el_build_laplacian(const ElTopology *topo, const double *co, ElLaplacian type,
+                                   cholmod_common *cc, ElError *err)
+{
+  if (topo == NULL || co == NULL || cc == NULL) {
+    el_error_set(err, EL_ERR_INVALID_ARGUMENT,
+                 "internal error: el_build_laplacian called with a NULL argument");
+    return NULL;
+  }
+  if ((int)type < 0 || (int)type >= EL_LAPLACIAN_COUNT) {
+    el_error_set(err, EL_ERR_INVALID_ARGUMENT,
+                 "unknown Laplacian type %d; use a value from 0 to %d", (int)type,
+                 EL_LAPLACIAN_COUNT - 1);
+    return NULL;
+  }
+  if (el_mesh_check_area(topo, co, err) != EL_OK) {
+    return NULL;
+  }
+  const int nv = topo->num_verts;
+  const int graph = (type == EL_LAPLACIAN_CONSTANT || type == EL_LAPLACIAN_UMBRELLA ||
+                     type == EL_LAPLACIAN_FUJIWARA);
+  const size_t off = graph ? (size_t)topo->vert_adj_start[nv] :
+                             6 * (size_t)topo->num_tris;
+  const size_t nnz_max = off + (size_t)nv;
+  const double len_floor = EDGE_FLOOR * el_mean_edge_length(topo, co);
+
+  Assembly a;
+  a.diag = calloc((size_t)nv, sizeof(double));
+  double *area = NULL;
+  if (type == EL_LAPLACIAN_COTAN_VORONOI) {
+    area = malloc((size_t)nv * sizeof(double));
+  }
+  if (a.diag == NULL || (type == EL_LAPLACIAN_COTAN_VORONOI && area == NULL)) {
+    free(a.diag);
+    free(area);
+    el_error_set(err, EL_ERR_NO_MEMORY,
+                 "out of memory building the Laplacian (%zu bytes of work arrays)",
+                 2 * (size_t)nv * sizeof(double));
+    return NULL;
+  }
+  a.T = cholmod_l_allocate_triplet((size_t)nv, (size_t)nv, nnz_max, 0, CHOLMOD_REAL, cc);
+  if (a.T == NULL) {
+    free(a.diag);
+    free(area);
+    el_cholmod_error(cc, err, "allocating the Laplacian");
+    return NULL;
+  }
+
+  switch (type) {
+    case EL_LAPLACIAN_CONSTANT:
+    case EL_LAPLACIAN_UMBRELLA:
+    case EL_LAPLACIAN_FUJIWARA:
+      graph_weights(topo, co, type, len_floor, &a);
+      break;
+    case EL_LAPLACIAN_COTAN:
+      cotan_weights(topo, co, NULL, &a);
+      break;
+    case EL_LAPLACIAN_COTAN_VORONOI:
+      el_mixed_area(topo, co, area);
+      cotan_weights(topo, co, area, &a);
+      break;
+    case EL_LAPLACIAN_MEAN_VALUE:
+      mean_value_weights(topo, co, len_floor, &a);
+      break;
+  }
+  for (int i = 0; i < nv; i++) {
+    if (topo->component[i] >= 0) {
+      SuiteSparse_long *ti = a.T->i, *tj = a.T->j;
+      double *tx = a.T->x;
+      ti[a.T->nnz] = i;
+      tj[a.T->nnz] = i;
+      tx[a.T->nnz] = a.diag[i];
+      a.T->nnz++;
+    }
+  }
+  free(a.diag);
+  free(area);
+
+  cholmod_sparse *L = cholmod_l_triplet_to_sparse(a.T, 0, cc);
+  cholmod_l_free_triplet(&a.T, cc);
+  if (L == NULL) {
+    el_cholmod_error(cc, err, "assembling the Laplacian");
+    return NULL;
+  }
+  el_error_clear(err);
+  return L;
+}

@@ -1,0 +1,268 @@
+/*
+ * topology.c - combinatorial structure of a triangle mesh (no geometry).
+ *
+ * Built from an already validated ElMeshInput (el_validate_mesh):
+ *   - corner CSR: the corners c = 3 t + k of every vertex, in increasing c;
+ *   - neighbour CSR: the unique neighbours of every vertex, sorted ascending;
+ *   - connected components by union-find over triangles, numbered 0.. in order of their
+ *     lowest vertex index; component_size counts vertices;
+ *   - is_boundary: the vertex lies on an edge with a number of incident triangles != 2
+ *     (a boundary edge has 1, a non-manifold edge 3 or more);
+ *   - loose vertices (in no non-degenerate triangle) get component -1, no corners, no
+ *     neighbours, is_boundary 0.
+ * Degenerate triangles are those with a repeated vertex index (e.g. 4 4 7). They are
+ * skipped entirely: they have no corners in the corner CSR (so vert_corner_start[num_verts]
+ * can be less than 3 * num_tris), add no adjacency and join no components. Triangles with
+ * distinct indices but zero area are kept; geometry code guards them.
+ */
+#include "internal.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+static int tri_is_degenerate(const int *t)
+{
+  return t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+}
+
+static int uf_find(int *parent, int x)
+{
+  while (parent[x] != x) {
+    parent[x] = parent[parent[x]]; /* path halving */
+    x = parent[x];
+  }
+  return x;
+}
+
+static void uf_union(int *parent, int a, int b)
+{
+  a = uf_find(parent, a);
+  b = uf_find(parent, b);
+  if (a < b) {
+    parent[b] = a;
+  }
+  else if (b < a) {
+    parent[a] = b;
+  }
+}
+
+static int cmp_int(const void *a, const void *b)
+{
+  const int x = *(const int *)a, y = *(const int *)b;
+  return (x > y) - (x < y);
+}
+
+/* Index of `value` in the sorted range [lo, hi) of arr, or -1. */
+static int find_sorted(const int *arr, int lo, int hi, int value)
+{
+  while (lo < hi) {
+    const int mid = lo + (hi - lo) / 2;
+    if (arr[mid] < value) {
+      lo = mid + 1;
+    }
+    else if (arr[mid] > value) {
+      hi = mid;
+    }
+    else {
+      return mid;
+    }
+  }
+  return -1;
+}
+
+void el_topology_free(ElTopology *topo)
+{
+  if (topo == NULL) {
+    return;
+  }
+  free(topo->vert_corner_start);
+  free(topo->vert_corners);
+  free(topo->vert_adj_start);
+  free(topo->vert_adj);
+  free(topo->component);
+  free(topo->component_size);
+  free(topo->is_boundary);
+  memset(topo, 0, sizeof(*topo));
+}
+
+ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError *err)
+{
+  if (mesh == NULL || r_topo == NULL || mesh->tris == NULL || mesh->num_verts <= 0 ||
+      mesh->num_tris <= 0) {
+    return el_error_set(err, EL_ERR_INVALID_ARGUMENT,
+                        "internal error: el_topology_build called without a validated mesh");
+  }
+  const int nv = mesh->num_verts, nt = mesh->num_tris;
+  const int *tris = mesh->tris;
+  ElTopology topo;
+  memset(&topo, 0, sizeof(topo));
+  topo.num_verts = nv;
+  topo.num_tris = nt;
+  topo.tris = tris;
+
+  int *parent = NULL, *edge_count = NULL, *fill = NULL;
+  const size_t ncorner = 3 * (size_t)nt;
+  topo.vert_corner_start = calloc((size_t)nv + 1, sizeof(int));
+  topo.vert_corners = malloc(ncorner * sizeof(int));
+  topo.vert_adj_start = calloc((size_t)nv + 1, sizeof(int));
+  topo.vert_adj = malloc(2 * ncorner * sizeof(int));
+  topo.component = malloc((size_t)nv * sizeof(int));
+  topo.is_boundary = calloc((size_t)nv, 1);
+  parent = malloc((size_t)nv * sizeof(int));
+  fill = malloc((size_t)nv * sizeof(int));
+  if (!topo.vert_corner_start || !topo.vert_corners || !topo.vert_adj_start ||
+      !topo.vert_adj || !topo.component || !topo.is_boundary || !parent || !fill) {
+    el_topology_free(&topo);
+    free(parent);
+    free(fill);
+    return el_error_set(err, EL_ERR_NO_MEMORY,
+                        "out of memory building the mesh topology (about %zu bytes for %d "
+                        "vertices and %d triangles)",
+                        (size_t)nv * (4 * sizeof(int) + 1) + ncorner * 3 * sizeof(int), nv,
+                        nt);
+  }
+
+  /* Corner CSR (counting sort by vertex; corners stay in increasing order). */
+  for (int t = 0; t < nt; t++) {
+    if (tri_is_degenerate(tris + 3 * t)) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      topo.vert_corner_start[tris[3 * t + k] + 1]++;
+    }
+  }
+  for (int v = 0; v < nv; v++) {
+    topo.vert_corner_start[v + 1] += topo.vert_corner_start[v];
+    fill[v] = topo.vert_corner_start[v];
+  }
+  for (int t = 0; t < nt; t++) {
+    if (tri_is_degenerate(tris + 3 * t)) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      topo.vert_corners[fill[tris[3 * t + k]]++] = 3 * t + k;
+    }
+  }
+
+  /* Neighbour CSR: the two other vertices of every corner, sorted, made unique, compacted
+   * in place (the write position never passes the read position). */
+  int out = 0;
+  for (int v = 0; v < nv; v++) {
+    const int begin = out;
+    for (int c = topo.vert_corner_start[v]; c < topo.vert_corner_start[v + 1]; c++) {
+      const int corner = topo.vert_corners[c];
+      const int t = corner / 3, k = corner % 3;
+      topo.vert_adj[out++] = tris[3 * t + (k + 1) % 3];
+      topo.vert_adj[out++] = tris[3 * t + (k + 2) % 3];
+    }
+    qsort(topo.vert_adj + begin, (size_t)(out - begin), sizeof(int), cmp_int);
+    int unique_end = begin;
+    for (int i = begin; i < out; i++) {
+      if (i == begin || topo.vert_adj[i] != topo.vert_adj[unique_end - 1]) {
+        topo.vert_adj[unique_end++] = topo.vert_adj[i];
+      }
+    }
+    out = unique_end;
+    topo.vert_adj_start[v + 1] = out;
+  }
+  {
+    int *shrunk = realloc(topo.vert_adj, (size_t)(out > 0 ? out : 1) * sizeof(int));
+    if (shrunk != NULL) {
+      topo.vert_adj = shrunk;
+    }
+  }
+
+  /* Boundary: count the triangles of every edge (i, j), stored at the position of j in
+   * the neighbour list of i, for both directions. */
+  edge_count = calloc((size_t)(out > 0 ? out : 1), sizeof(int));
+  if (edge_count == NULL) {
+    el_topology_free(&topo);
+    free(parent);
+    free(fill);
+    return el_error_set(err, EL_ERR_NO_MEMORY,
+                        "out of memory building the mesh topology (%zu bytes for edge "
+                        "counts)",
+                        (size_t)out * sizeof(int));
+  }
+  for (int t = 0; t < nt; t++) {
+    const int *tv = tris + 3 * t;
+    if (tri_is_degenerate(tv)) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      const int a = tv[k], b = tv[(k + 1) % 3];
+      const int pab = find_sorted(topo.vert_adj, topo.vert_adj_start[a],
+                                  topo.vert_adj_start[a + 1], b);
+      const int pba = find_sorted(topo.vert_adj, topo.vert_adj_start[b],
+                                  topo.vert_adj_start[b + 1], a);
+      if (pab >= 0) {
+        edge_count[pab]++;
+      }
+      if (pba >= 0) {
+        edge_count[pba]++;
+      }
+    }
+  }
+  for (int v = 0; v < nv; v++) {
+    for (int p = topo.vert_adj_start[v]; p < topo.vert_adj_start[v + 1]; p++) {
+      if (edge_count[p] != 2) {
+        topo.is_boundary[v] = 1;
+        break;
+      }
+    }
+  }
+  free(edge_count);
+
+  /* Components: union-find over the vertices of every non-degenerate triangle. */
+  for (int v = 0; v < nv; v++) {
+    parent[v] = v;
+  }
+  for (int t = 0; t < nt; t++) {
+    const int *tv = tris + 3 * t;
+    if (tri_is_degenerate(tv)) {
+      continue;
+    }
+    uf_union(parent, tv[0], tv[1]);
+    uf_union(parent, tv[0], tv[2]);
+  }
+  /* Roots are the lowest vertex of their set (uf_union keeps the smaller root), so a
+   * single ascending pass numbers components by their lowest vertex. `fill` maps a root to
+   * its component id. */
+  topo.num_components = 0;
+  topo.num_loose = 0;
+  for (int v = 0; v < nv; v++) {
+    fill[v] = -1;
+  }
+  for (int v = 0; v < nv; v++) {
+    if (topo.vert_corner_start[v + 1] == topo.vert_corner_start[v]) {
+      topo.component[v] = -1;
+      topo.num_loose++;
+      continue;
+    }
+    const int root = uf_find(parent, v);
+    if (fill[root] < 0) {
+      fill[root] = topo.num_components++;
+    }
+    topo.component[v] = fill[root];
+  }
+  topo.component_size = calloc((size_t)(topo.num_components > 0 ? topo.num_components : 1),
+                               sizeof(int));
+  free(parent);
+  free(fill);
+  if (topo.component_size == NULL) {
+    el_topology_free(&topo);
+    return el_error_set(err, EL_ERR_NO_MEMORY,
+                        "out of memory building the mesh topology (%zu bytes for component "
+                        "sizes)",
+                        (size_t)topo.num_components * sizeof(int));
+  }
+  for (int v = 0; v < nv; v++) {
+    if (topo.component[v] >= 0) {
+      topo.component_size[topo.component[v]]++;
+    }
+  }
+
+  *r_topo = topo;
+  el_error_clear(err);
+  return EL_OK;
+}
