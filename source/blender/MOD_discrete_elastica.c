@@ -1,0 +1,775 @@
+/* SPDX-License-Identifier: GPL-2.0-or-later */
+
+/** \file
+ * \ingroup modifiers
+ *
+ * Discrete Elastica: surface-based variational deformation (membrane, thin plate, combined and
+ * total curvature energies) driven by a Fixed and a Handle vertex group.
+ *
+ * Bind stores the rest shape in the modifier (saved in the file). The engine (`intern/elastica`)
+ * builds the Laplacian and the energy and factorizes the system once; the factorization lives
+ * in #ModifierData.runtime (kept across copy-on-write updates by the depsgraph) and is rebuilt
+ * from the stored rest shape when first needed after loading a file, or when a setting, the
+ * vertex groups or the triangulation change. Every evaluation only re-solves for the current
+ * handle positions: the input positions of the handle vertices (so modifiers before this one
+ * drive them) moved by the Handle Object's transform relative to its transform at bind; fixed
+ * vertices keep their input positions.
+ *
+ * Every failure shows its message in the panel and leaves the input positions unchanged.
+ */
+
+#include <string.h>
+
+#include "BLI_utildefines.h"
+
+#include "BLI_math.h"
+#include "BLI_string.h"
+
+#include "MEM_guardedalloc.h"
+
+#include "BLT_translation.h"
+
+#include "DNA_defaults.h"
+#include "DNA_mesh_types.h"
+#include "DNA_meshdata_types.h"
+#include "DNA_object_types.h"
+#include "DNA_screen_types.h"
+
+#include "BKE_context.h"
+#include "BKE_deform.h"
+#include "BKE_editmesh.h"
+#include "BKE_lib_id.h"
+#include "BKE_lib_query.h"
+#include "BKE_mesh.h"
+#include "BKE_mesh_runtime.h"
+#include "BKE_mesh_wrapper.h"
+#include "BKE_modifier.h"
+#include "BKE_screen.h"
+
+#include "UI_interface.h"
+#include "UI_resources.h"
+
+#include "BLO_read_write.h"
+
+#include "RNA_access.h"
+#include "RNA_prototypes.h"
+
+#include "DEG_depsgraph.h"
+#include "DEG_depsgraph_build.h"
+#include "DEG_depsgraph_query.h"
+
+#include "MOD_ui_common.h"
+#include "MOD_util.h"
+
+#include "elastica.h"
+
+/* -------------------------------------------------------------------- */
+/** \name Runtime: the bound engine handle and per-frame buffers
+ * \{ */
+
+typedef struct DiscreteElasticaRuntime {
+  /** Engine handle (topology, operators, factorization). NULL when the last bind failed. */
+  ElBind *bind;
+  /** What the handle was built from: a change of any of these rebuilds it. */
+  ElParams params;
+  int verts_num;
+  uint64_t signature;
+  /** Status of the last engine bind for this key (shown again without re-binding). */
+  ElError bind_error;
+  /** Per-frame buffers, allocated once for `verts_num`. */
+  unsigned char *roles;
+  double *weights;
+  float (*targets)[3];
+} DiscreteElasticaRuntime;
+
+static void runtime_free(DiscreteElasticaRuntime *rt)
+{
+  if (rt == NULL) {
+    return;
+  }
+  if (rt->bind) {
+    el_bind_free(rt->bind);
+  }
+  MEM_SAFE_FREE(rt->roles);
+  MEM_SAFE_FREE(rt->weights);
+  MEM_SAFE_FREE(rt->targets);
+  MEM_freeN(rt);
+}
+
+static void freeRuntimeData(void *runtime_data_v)
+{
+  runtime_free((DiscreteElasticaRuntime *)runtime_data_v);
+}
+
+static DiscreteElasticaRuntime *runtime_ensure(DiscreteElasticaModifierData *demd, int verts_num)
+{
+  DiscreteElasticaRuntime *rt = (DiscreteElasticaRuntime *)demd->modifier.runtime;
+  if (rt != NULL && rt->verts_num != verts_num) {
+    runtime_free(rt);
+    rt = NULL;
+  }
+  if (rt == NULL) {
+    rt = MEM_callocN(sizeof(*rt), __func__);
+    rt->verts_num = verts_num;
+    rt->roles = MEM_calloc_arrayN((size_t)verts_num, sizeof(*rt->roles), __func__);
+    rt->weights = MEM_calloc_arrayN((size_t)verts_num, sizeof(*rt->weights), __func__);
+    rt->targets = MEM_calloc_arrayN((size_t)verts_num, sizeof(*rt->targets), __func__);
+    demd->modifier.runtime = rt;
+  }
+  return rt;
+}
+
+/** \} */
+
+/* -------------------------------------------------------------------- */
+/** \name Helpers
+ * \{ */
+
+static void params_from_modifier(const DiscreteElasticaModifierData *demd, ElParams *r_params)
+{
+  el_params_default(r_params);
+  r_params->laplacian = (ElLaplacian)demd->laplacian;
+  r_params->energy = (ElEnergy)demd->energy;
+  r_params->stretch = demd->stretch;
+  r_params->bend = demd->bend;
+  r_params->constraint = (ElConstraintMode)demd->constraint;
+  r_params->soft_strength = demd->soft_strength;
+  r_params->solver = (ElSolver)demd->solver;
+  r_params->tolerance = demd->tolerance;
+  r_params->max_iterations = demd->max_iterations;
+  r_params->detail = (ElDetail)demd->detail;
+  r_params->detail_iterations = demd->detail_iterations;
+  r_params->detail_strength = demd->detail_strength;
+  r_params->detail_tolerance = demd->detail_tolerance;
+}
+
+static bool params_equal(const ElParams *a, const ElParams *b)
+{
+  return a->laplacian == b->laplacian && a->energy == b->energy && a->stretch == b->stretch &&
+         a->bend == b->bend && a->constraint == b->constraint &&
+         a->soft_strength == b->soft_strength && a->solver == b->solver &&
+         a->tolerance == b->tolerance && a->max_iterations == b->max_iterations &&
+         a->allow_fallback == b->allow_fallback && a->detail == b->detail &&
+         a->detail_iterations == b->detail_iterations &&
+         a->detail_strength == b->detail_strength && a->detail_tolerance == b->detail_tolerance;
+}
+
+static uint64_t hash_words(uint64_t h, const void *data, size_t len)
+{
+  /* FNV-1a over 32-bit words (len is a multiple of 4 for every caller). */
+  const uint32_t *p = (const uint32_t *)data;
+  for (size_t i = 0; i < len / 4; i++) {
+    h ^= p[i];
+    h *= 1099511628211ULL;
+  }
+  const unsigned char *tail = (const unsigned char *)data + (len / 4) * 4;
+  for (size_t i = 0; i < len % 4; i++) {
+    h ^= tail[i];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+/**
+ * Reads the vertex groups into `rt->roles` and `rt->weights`.
+ * \return false (with the error set on the modifier) when a group is missing or empty or no
+ * vertex is constrained.
+ */
+static bool read_roles(DiscreteElasticaModifierData *demd,
+                       Object *ob,
+                       Mesh *mesh,
+                       DiscreteElasticaRuntime *rt,
+                       const int verts_num)
+{
+  ModifierData *md = &demd->modifier;
+  const bool has_fixed = demd->fixed_grp_name[0] != '\0';
+  const bool has_handle = demd->handle_grp_name[0] != '\0';
+
+  if (!has_fixed && !has_handle) {
+    BKE_modifier_set_error(ob, md, "Set a Fixed or a Handle vertex group");
+    return false;
+  }
+
+  const MDeformVert *dvert_fixed = NULL, *dvert_handle = NULL;
+  int index_fixed = -1, index_handle = -1;
+  if (has_fixed) {
+    MOD_get_vgroup(ob, mesh, demd->fixed_grp_name, &dvert_fixed, &index_fixed);
+    if (index_fixed == -1) {
+      BKE_modifier_set_error(ob, md, "Fixed vertex group '%s' not found", demd->fixed_grp_name);
+      return false;
+    }
+  }
+  if (has_handle) {
+    MOD_get_vgroup(ob, mesh, demd->handle_grp_name, &dvert_handle, &index_handle);
+    if (index_handle == -1) {
+      BKE_modifier_set_error(
+          ob, md, "Handle vertex group '%s' not found", demd->handle_grp_name);
+      return false;
+    }
+  }
+  const bool invert_fixed = (demd->flag & MOD_DELASTICA_INVERT_FIXED) != 0;
+  const bool invert_handle = (demd->flag & MOD_DELASTICA_INVERT_HANDLE) != 0;
+
+  int fixed_num = 0, handle_num = 0;
+  for (int i = 0; i < verts_num; i++) {
+    float w_fixed = 0.0f, w_handle = 0.0f;
+    if (has_fixed) {
+      w_fixed = dvert_fixed ? BKE_defvert_find_weight(&dvert_fixed[i], index_fixed) : 0.0f;
+      if (invert_fixed) {
+        w_fixed = 1.0f - w_fixed;
+      }
+    }
+    if (has_handle) {
+      w_handle = dvert_handle ? BKE_defvert_find_weight(&dvert_handle[i], index_handle) : 0.0f;
+      if (invert_handle) {
+        w_handle = 1.0f - w_handle;
+      }
+    }
+    /* A vertex in both groups is a handle: the handle is what the user moves. */
+    if (w_handle > 0.0f) {
+      rt->roles[i] = EL_ROLE_HANDLE;
+      rt->weights[i] = min_ff(w_handle, 1.0f);
+      handle_num++;
+    }
+    else if (w_fixed > 0.0f) {
+      rt->roles[i] = EL_ROLE_FIXED;
+      rt->weights[i] = min_ff(w_fixed, 1.0f);
+      fixed_num++;
+    }
+    else {
+      rt->roles[i] = EL_ROLE_FREE;
+      rt->weights[i] = 0.0;
+    }
+  }
+
+  if (has_fixed && fixed_num == 0) {
+    BKE_modifier_set_error(ob, md, "Fixed vertex group '%s' is empty", demd->fixed_grp_name);
+    return false;
+  }
+  if (has_handle && handle_num == 0) {
+    BKE_modifier_set_error(ob, md, "Handle vertex group '%s' is empty", demd->handle_grp_name);
+    return false;
+  }
+  return true;
+}
+
+/**
+ * Signature of what the factorization depends on besides the parameters: rest shape, roles,
+ * soft weights and triangulation. Hashing is O(n) and cheap next to a solve; it lets a change
+ * of the vertex groups, an undo or an edit that keeps the counts rebuild the system.
+ */
+static uint64_t compute_signature(const DiscreteElasticaRuntime *rt,
+                                  const ElParams *params,
+                                  const float (*rest_cos)[3],
+                                  const MLoopTri *looptris,
+                                  const MLoop *loops,
+                                  const int tris_num,
+                                  const int verts_num)
+{
+  uint64_t h = 14695981039346656037ULL;
+  h = hash_words(h, rest_cos, sizeof(float[3]) * (size_t)verts_num);
+  h = hash_words(h, rt->roles, (size_t)verts_num);
+  if (params->constraint == EL_CONSTRAINT_SOFT) {
+    /* Only the soft penalty depends on the weights; hard constraints use them in the targets. */
+    h = hash_words(h, rt->weights, sizeof(double) * (size_t)verts_num);
+  }
+  for (int i = 0; i < tris_num; i++) {
+    const unsigned int tri[3] = {
+        loops[looptris[i].tri[0]].v, loops[looptris[i].tri[1]].v, loops[looptris[i].tri[2]].v};
+    h = hash_words(h, tri, sizeof(tri));
+  }
+  return h;
+}
+
+/**
+ * Builds the engine handle for the rest shape `rest_cos` and the current roles.
+ * Allocates temporary arrays (this is the bind path, not the per-frame path).
+ */
+static void runtime_bind(DiscreteElasticaRuntime *rt,
+                         const ElParams *params,
+                         const float (*rest_cos)[3],
+                         const MLoopTri *looptris,
+                         const MLoop *loops,
+                         const int tris_num,
+                         const int verts_num)
+{
+  if (rt->bind) {
+    el_bind_free(rt->bind);
+    rt->bind = NULL;
+  }
+  double *co = MEM_malloc_arrayN((size_t)verts_num * 3, sizeof(double), __func__);
+  int *tris = MEM_malloc_arrayN((size_t)max_ii(tris_num, 1) * 3, sizeof(int), __func__);
+  for (int i = 0; i < verts_num; i++) {
+    co[3 * i + 0] = rest_cos[i][0];
+    co[3 * i + 1] = rest_cos[i][1];
+    co[3 * i + 2] = rest_cos[i][2];
+  }
+  for (int i = 0; i < tris_num; i++) {
+    tris[3 * i + 0] = (int)loops[looptris[i].tri[0]].v;
+    tris[3 * i + 1] = (int)loops[looptris[i].tri[1]].v;
+    tris[3 * i + 2] = (int)loops[looptris[i].tri[2]].v;
+  }
+
+  ElMeshInput input = {
+      .num_verts = verts_num,
+      .rest_co = co,
+      .num_tris = tris_num,
+      .tris = tris,
+      .roles = rt->roles,
+      .weights = rt->weights,
+  };
+  memset(&rt->bind_error, 0, sizeof(rt->bind_error));
+  el_bind(&input, params, &rt->bind, &rt->bind_error);
+  rt->params = *params;
+
+  MEM_freeN(co);
+  MEM_freeN(tris);
+}
+
+/** Handle transform in the owner's object space: current relative matrix times the inverse
+ * of the one at bind. */
+static void handle_transform_get(const DiscreteElasticaModifierData *demd,
+                                 const Object *ob,
+                                 float r_mat[4][4])
+{
+  unit_m4(r_mat);
+  if (demd->object == NULL) {
+    return;
+  }
+  float owner_inv[4][4], cur[4][4], bind_inv[4][4];
+  invert_m4_m4(owner_inv, (float(*)[4])ob->object_to_world);
+  mul_m4_m4m4(cur, owner_inv, (float(*)[4])demd->object->object_to_world);
+  if (demd->flag & MOD_DELASTICA_HANDLE_MAT_VALID) {
+    if (!invert_m4_m4(bind_inv, (float(*)[4])demd->bind_handle_mat)) {
+      unit_m4(bind_inv);
+    }
+    mul_m4_m4m4(r_mat, cur, bind_inv);
+  }
+  else {
+    copy_m4_m4(r_mat, cur);
+  }
+}
+
+/** \} */
+
+/* -------------------------------------------------------------------- */
+/** \name Evaluation
+ * \{ */
+
+static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
+                                 const ModifierEvalContext *ctx,
+                                 Mesh *mesh,
+                                 float (*vertexCos)[3],
+                                 const int verts_num)
+{
+  ModifierData *md = &demd->modifier;
+  Object *ob = ctx->object;
+
+  if (!(demd->flag & MOD_DELASTICA_BIND) && demd->bind_coords == NULL) {
+    /* Not bound: pass the mesh through. */
+    if (md->runtime) {
+      freeRuntimeData(md->runtime);
+      md->runtime = NULL;
+    }
+    return;
+  }
+  if (mesh == NULL) {
+    BKE_modifier_set_error(ob, md, "Discrete Elastica needs a mesh");
+    return;
+  }
+
+  const MLoopTri *looptris = BKE_mesh_runtime_looptri_ensure(mesh);
+  const int tris_num = BKE_mesh_runtime_looptri_len(mesh);
+  const MLoop *loops = BKE_mesh_loops(mesh);
+  const bool is_binding = (demd->bind_coords == NULL);
+
+  if (!is_binding) {
+    if (demd->bind_verts_num != verts_num) {
+      BKE_modifier_set_error(
+          ob, md, "Vertices changed from %d to %d, bind again", demd->bind_verts_num, verts_num);
+      return;
+    }
+    if (demd->bind_tris_num != tris_num) {
+      BKE_modifier_set_error(ob,
+                             md,
+                             "Faces changed (%d to %d triangles), bind again",
+                             demd->bind_tris_num,
+                             tris_num);
+      return;
+    }
+  }
+  else if (!DEG_is_active(ctx->depsgraph)) {
+    /* Binding writes into the original modifier: only from the active depsgraph. */
+    BKE_modifier_set_error(ob, md, "Attempt to bind from inactive dependency graph");
+    return;
+  }
+  if (verts_num == 0 || tris_num == 0) {
+    BKE_modifier_set_error(ob, md, "The mesh has no faces to deform");
+    return;
+  }
+
+  DiscreteElasticaRuntime *rt = runtime_ensure(demd, verts_num);
+  if (!read_roles(demd, ob, mesh, rt, verts_num)) {
+    return;
+  }
+
+  ElParams params;
+  params_from_modifier(demd, &params);
+  const float(*rest_cos)[3] = is_binding ? (const float(*)[3])vertexCos :
+                                           (const float(*)[3])demd->bind_coords;
+  const uint64_t signature = compute_signature(
+      rt, &params, rest_cos, looptris, loops, tris_num, verts_num);
+
+  if (is_binding) {
+    /* The current input is the rest shape. */
+    runtime_bind(rt, &params, rest_cos, looptris, loops, tris_num, verts_num);
+    rt->signature = signature;
+    if (rt->bind == NULL) {
+      BKE_modifier_set_error(ob, md, "Bind failed: %s", rt->bind_error.message);
+      return;
+    }
+    DiscreteElasticaModifierData *demd_orig = (DiscreteElasticaModifierData *)
+        BKE_modifier_get_original(ob, md);
+    const size_t size = sizeof(float[3]) * (size_t)verts_num;
+    demd->bind_coords = MEM_mallocN(size, "DiscreteElastica bind_coords");
+    memcpy(demd->bind_coords, vertexCos, size);
+    demd->bind_verts_num = verts_num;
+    demd->bind_tris_num = tris_num;
+    if (demd_orig != NULL && demd_orig != demd) {
+      MEM_SAFE_FREE(demd_orig->bind_coords);
+      demd_orig->bind_coords = MEM_dupallocN(demd->bind_coords);
+      demd_orig->bind_verts_num = verts_num;
+      demd_orig->bind_tris_num = tris_num;
+    }
+    /* The rest shape is the input: nothing moves at bind. */
+    return;
+  }
+
+  /* (Re)build the engine handle when its key changed, or on first use after loading a file. A
+   * failed bind is not retried until the key changes: its error is shown again. */
+  const bool key_changed = rt->signature != signature || !params_equal(&rt->params, &params);
+  if (key_changed || (rt->bind == NULL && rt->bind_error.status == EL_OK)) {
+    runtime_bind(rt, &params, rest_cos, looptris, loops, tris_num, verts_num);
+    rt->signature = signature;
+  }
+  if (rt->bind == NULL) {
+    BKE_modifier_set_error(ob, md, "%s", rt->bind_error.message);
+    return;
+  }
+
+  /* Targets: fixed vertices keep their input, handle vertices follow the Handle Object
+   * (blended by their weight under hard constraints). */
+  float mat[4][4];
+  handle_transform_get(demd, ob, mat);
+  const bool hard = params.constraint == EL_CONSTRAINT_HARD;
+  for (int i = 0; i < verts_num; i++) {
+    if (rt->roles[i] == EL_ROLE_HANDLE) {
+      float moved[3];
+      mul_v3_m4v3(moved, mat, vertexCos[i]);
+      if (hard) {
+        interp_v3_v3v3(rt->targets[i], vertexCos[i], moved, (float)rt->weights[i]);
+      }
+      else {
+        copy_v3_v3(rt->targets[i], moved);
+      }
+    }
+    else {
+      copy_v3_v3(rt->targets[i], vertexCos[i]);
+    }
+  }
+
+  ElError err;
+  ElDeformInfo info;
+  if (el_deform_float(rt->bind, &rt->targets[0][0], &vertexCos[0][0], &info, &err) != EL_OK) {
+    BKE_modifier_set_error(ob, md, "%s", err.message);
+    return;
+  }
+  if (!info.converged) {
+    BKE_modifier_set_warning(ob,
+                             md,
+                             "Iterative solver stopped at %d iterations (residual %.2g)",
+                             info.iterations,
+                             info.residual);
+  }
+}
+
+static void deformVerts(ModifierData *md,
+                        const ModifierEvalContext *ctx,
+                        Mesh *mesh,
+                        float (*vertexCos)[3],
+                        int verts_num)
+{
+  Mesh *mesh_src = MOD_deform_mesh_eval_get(ctx->object, NULL, mesh, NULL, verts_num, false);
+
+  discrete_elastica_do((DiscreteElasticaModifierData *)md, ctx, mesh_src, vertexCos, verts_num);
+
+  if (!ELEM(mesh_src, NULL, mesh)) {
+    BKE_id_free(NULL, mesh_src);
+  }
+}
+
+static void deformVertsEM(ModifierData *md,
+                          const ModifierEvalContext *ctx,
+                          struct BMEditMesh *editData,
+                          Mesh *mesh,
+                          float (*vertexCos)[3],
+                          int verts_num)
+{
+  Mesh *mesh_src = MOD_deform_mesh_eval_get(ctx->object, editData, mesh, NULL, verts_num, false);
+
+  /* The engine needs triangles and vertex groups as mesh data. */
+  if (mesh_src != NULL) {
+    BKE_mesh_wrapper_ensure_mdata(mesh_src);
+  }
+
+  discrete_elastica_do((DiscreteElasticaModifierData *)md, ctx, mesh_src, vertexCos, verts_num);
+
+  if (!ELEM(mesh_src, NULL, mesh)) {
+    BKE_id_free(NULL, mesh_src);
+  }
+}
+
+/** \} */
+
+/* -------------------------------------------------------------------- */
+/** \name Modifier type callbacks
+ * \{ */
+
+static void initData(ModifierData *md)
+{
+  DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
+
+  BLI_assert(MEMCMP_STRUCT_AFTER_IS_ZERO(demd, modifier));
+
+  MEMCPY_STRUCT_AFTER(demd, DNA_struct_default_get(DiscreteElasticaModifierData), modifier);
+}
+
+static void copyData(const ModifierData *md, ModifierData *target, const int flag)
+{
+  const DiscreteElasticaModifierData *demd = (const DiscreteElasticaModifierData *)md;
+  DiscreteElasticaModifierData *tdemd = (DiscreteElasticaModifierData *)target;
+
+  BKE_modifier_copydata_generic(md, target, flag);
+
+  tdemd->bind_coords = MEM_dupallocN(demd->bind_coords);
+}
+
+static void freeData(ModifierData *md)
+{
+  DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
+  MEM_SAFE_FREE(demd->bind_coords);
+  demd->bind_verts_num = 0;
+  demd->bind_tris_num = 0;
+}
+
+static bool isDisabled(const struct Scene *UNUSED(scene),
+                       ModifierData *UNUSED(md),
+                       bool UNUSED(useRenderParams))
+{
+  /* Never disabled: missing groups are reported in the panel instead. */
+  return false;
+}
+
+static void requiredDataMask(ModifierData *md, CustomData_MeshMasks *r_cddata_masks)
+{
+  DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
+
+  if (demd->fixed_grp_name[0] != '\0' || demd->handle_grp_name[0] != '\0') {
+    r_cddata_masks->vmask |= CD_MASK_MDEFORMVERT;
+  }
+}
+
+static void foreachIDLink(ModifierData *md, Object *ob, IDWalkFunc walk, void *userData)
+{
+  DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
+
+  walk(userData, ob, (ID **)&demd->object, IDWALK_CB_NOP);
+}
+
+static void updateDepsgraph(ModifierData *md, const ModifierUpdateDepsgraphContext *ctx)
+{
+  DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
+  if (demd->object != NULL) {
+    DEG_add_object_relation(
+        ctx->node, demd->object, DEG_OB_COMP_TRANSFORM, "Discrete Elastica Modifier");
+    /* The handle transform is relative to the owner's transform. */
+    DEG_add_depends_on_transform_relation(ctx->node, "Discrete Elastica Modifier");
+  }
+}
+
+/** \} */
+
+/* -------------------------------------------------------------------- */
+/** \name User interface
+ * \{ */
+
+static void panel_draw(const bContext *UNUSED(C), Panel *panel)
+{
+  uiLayout *col, *row;
+  uiLayout *layout = panel->layout;
+
+  PointerRNA ob_ptr;
+  PointerRNA *ptr = modifier_panel_get_property_pointers(panel, &ob_ptr);
+
+  const bool is_bound = RNA_boolean_get(ptr, "is_bound");
+  const bool has_group = RNA_string_length(ptr, "fixed_vertex_group") != 0 ||
+                         RNA_string_length(ptr, "handle_vertex_group") != 0;
+
+  uiLayoutSetPropSep(layout, true);
+
+  modifier_vgroup_ui(
+      layout, ptr, &ob_ptr, "fixed_vertex_group", "invert_fixed_vertex_group", IFACE_("Fixed"));
+  modifier_vgroup_ui(layout,
+                     ptr,
+                     &ob_ptr,
+                     "handle_vertex_group",
+                     "invert_handle_vertex_group",
+                     IFACE_("Handle"));
+  uiItemR(layout, ptr, "handle_object", 0, NULL, ICON_NONE);
+
+  uiItemS(layout);
+
+  uiItemR(layout, ptr, "laplacian_type", 0, NULL, ICON_NONE);
+  uiItemR(layout, ptr, "energy", 0, NULL, ICON_NONE);
+  col = uiLayoutColumn(layout, true);
+  uiLayoutSetActive(col, RNA_enum_get(ptr, "energy") == MOD_DELASTICA_ENERGY_COMBINED);
+  uiItemR(col, ptr, "stretch", 0, NULL, ICON_NONE);
+  uiItemR(col, ptr, "bend", 0, NULL, ICON_NONE);
+
+  uiItemS(layout);
+
+  row = uiLayoutRow(layout, true);
+  uiLayoutSetEnabled(row, is_bound || has_group);
+  uiItemO(row,
+          is_bound ? IFACE_("Unbind") : IFACE_("Bind"),
+          ICON_NONE,
+          "OBJECT_OT_discrete_elastica_bind");
+
+  modifier_panel_end(layout, ptr);
+}
+
+static void constraints_panel_draw(const bContext *UNUSED(C), Panel *panel)
+{
+  uiLayout *layout = panel->layout;
+  PointerRNA *ptr = modifier_panel_get_property_pointers(panel, NULL);
+
+  uiLayoutSetPropSep(layout, true);
+
+  uiItemR(layout, ptr, "constraint_mode", UI_ITEM_R_EXPAND, NULL, ICON_NONE);
+  uiLayout *col = uiLayoutColumn(layout, false);
+  uiLayoutSetActive(col, RNA_enum_get(ptr, "constraint_mode") == MOD_DELASTICA_CONSTRAINT_SOFT);
+  uiItemR(col, ptr, "soft_strength", 0, NULL, ICON_NONE);
+}
+
+static void solver_panel_draw(const bContext *UNUSED(C), Panel *panel)
+{
+  uiLayout *layout = panel->layout;
+  PointerRNA *ptr = modifier_panel_get_property_pointers(panel, NULL);
+
+  uiLayoutSetPropSep(layout, true);
+
+  uiItemR(layout, ptr, "solver", UI_ITEM_R_EXPAND, NULL, ICON_NONE);
+  uiLayout *col = uiLayoutColumn(layout, true);
+  uiLayoutSetActive(col, RNA_enum_get(ptr, "solver") == MOD_DELASTICA_SOLVER_ITERATIVE);
+  uiItemR(col, ptr, "tolerance", 0, NULL, ICON_NONE);
+  uiItemR(col, ptr, "max_iterations", 0, NULL, ICON_NONE);
+}
+
+static void detail_panel_draw(const bContext *UNUSED(C), Panel *panel)
+{
+  uiLayout *layout = panel->layout;
+  PointerRNA *ptr = modifier_panel_get_property_pointers(panel, NULL);
+
+  uiLayoutSetPropSep(layout, true);
+
+  uiItemR(layout, ptr, "detail_mode", 0, NULL, ICON_NONE);
+  uiLayout *col = uiLayoutColumn(layout, true);
+  uiLayoutSetActive(col, RNA_enum_get(ptr, "detail_mode") == MOD_DELASTICA_DETAIL_DEND);
+  uiItemR(col, ptr, "detail_iterations", 0, IFACE_("Iterations"), ICON_NONE);
+  uiItemR(col, ptr, "detail_strength", 0, IFACE_("Strength"), ICON_NONE);
+  uiItemR(col, ptr, "detail_tolerance", 0, IFACE_("Tolerance"), ICON_NONE);
+}
+
+static void panelRegister(ARegionType *region_type)
+{
+  PanelType *panel_type = modifier_panel_register(
+      region_type, eModifierType_DiscreteElastica, panel_draw);
+  modifier_subpanel_register(
+      region_type, "constraints", "Constraints", NULL, constraints_panel_draw, panel_type);
+  modifier_subpanel_register(region_type, "solver", "Solver", NULL, solver_panel_draw, panel_type);
+  modifier_subpanel_register(
+      region_type, "details", "Details", NULL, detail_panel_draw, panel_type);
+}
+
+/** \} */
+
+/* -------------------------------------------------------------------- */
+/** \name File I/O
+ * \{ */
+
+static void blendWrite(BlendWriter *writer, const ID *id_owner, const ModifierData *md)
+{
+  DiscreteElasticaModifierData demd = *(const DiscreteElasticaModifierData *)md;
+  const bool is_undo = BLO_write_is_undo(writer);
+
+  if (ID_IS_OVERRIDE_LIBRARY(id_owner) && !is_undo) {
+    BLI_assert(!ID_IS_LINKED(id_owner));
+    const bool is_local = (md->flag & eModifierFlag_OverrideLibrary_Local) != 0;
+    if (!is_local) {
+      /* Modifier coming from linked data cannot be bound from an override, so we can remove all
+       * binding data, can save a significant amount of memory. */
+      demd.bind_verts_num = 0;
+      demd.bind_coords = NULL;
+    }
+  }
+
+  BLO_write_struct_at_address(writer, DiscreteElasticaModifierData, md, &demd);
+
+  if (demd.bind_coords != NULL) {
+    BLO_write_float3_array(writer, demd.bind_verts_num, demd.bind_coords);
+  }
+}
+
+static void blendRead(BlendDataReader *reader, ModifierData *md)
+{
+  DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
+
+  BLO_read_float3_array(reader, demd->bind_verts_num, &demd->bind_coords);
+  if (demd->bind_coords == NULL) {
+    demd->bind_verts_num = 0;
+  }
+}
+
+/** \} */
+
+ModifierTypeInfo modifierType_DiscreteElastica = {
+    /* name */ N_("DiscreteElastica"),
+    /* structName */ "DiscreteElasticaModifierData",
+    /* structSize */ sizeof(DiscreteElasticaModifierData),
+    /* srna */ &RNA_DiscreteElasticaModifier,
+    /* type */ eModifierTypeType_OnlyDeform,
+    /* flags */ eModifierTypeFlag_AcceptsMesh | eModifierTypeFlag_SupportsEditmode,
+    /* icon */ ICON_MOD_MESHDEFORM,
+    /* copyData */ copyData,
+
+    /* deformVerts */ deformVerts,
+    /* deformMatrices */ NULL,
+    /* deformVertsEM */ deformVertsEM,
+    /* deformMatricesEM */ NULL,
+    /* modifyMesh */ NULL,
+    /* modifyGeometrySet */ NULL,
+
+    /* initData */ initData,
+    /* requiredDataMask */ requiredDataMask,
+    /* freeData */ freeData,
+    /* isDisabled */ isDisabled,
+    /* updateDepsgraph */ updateDepsgraph,
+    /* dependsOnTime */ NULL,
+    /* dependsOnNormals */ NULL,
+    /* foreachIDLink */ foreachIDLink,
+    /* foreachTexLink */ NULL,
+    /* freeRuntimeData */ freeRuntimeData,
+    /* panelRegister */ panelRegister,
+    /* blendWrite */ blendWrite,
+    /* blendRead */ blendRead,
+};

@@ -1,0 +1,190 @@
+"""Shared helpers for the Blender regression tests (run inside the patched Blender).
+
+Every test script calls `run(tests)`: each test is a function; a failing assertion prints the
+test's name and message and the script exits with status 1 (Blender's --python-exit-code).
+"""
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import traceback
+
+import bpy
+import bmesh
+import numpy as np
+from mathutils import Matrix, Vector
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLI = os.environ.get("ELASTICA_CLI", os.path.join(ROOT, "build", "elastica"))
+ARTIFACTS = os.environ.get("ELASTICA_ARTIFACTS", os.path.join(ROOT, "out", "tests"))
+os.makedirs(ARTIFACTS, exist_ok=True)
+
+
+class TestFailure(AssertionError):
+    pass
+
+
+def check(cond, msg):
+    if not cond:
+        raise TestFailure(msg)
+
+
+def reset_scene():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+
+
+def grid_bar(name="Bar", nx=10, ny=10, nz=89, size=(1.0, 1.0, 8.9), triangulate=True):
+    """A box bar made of a surface grid (the seed's 10x10x89 bar: 3762 vertices)."""
+    bm = bmesh.new()
+    bmesh.ops.create_cube(bm, size=1.0)
+    bmesh.ops.scale(bm, vec=Vector(size), verts=bm.verts)
+    # Subdivide each axis by slicing planes (keeps a regular grid on every side).
+    for axis, n, length in ((0, nx, size[0]), (1, ny, size[1]), (2, nz, size[2])):
+        for k in range(1, n):
+            co = Vector((0.0, 0.0, 0.0))
+            co[axis] = -length / 2 + length * k / n
+            no = Vector((0.0, 0.0, 0.0))
+            no[axis] = 1.0
+            geom = bm.verts[:] + bm.edges[:] + bm.faces[:]
+            bmesh.ops.bisect_plane(bm, geom=geom, plane_co=co, plane_no=no)
+    if triangulate:
+        bmesh.ops.triangulate(bm, faces=bm.faces[:])
+    me = bpy.data.meshes.new(name)
+    bm.to_mesh(me)
+    bm.free()
+    ob = bpy.data.objects.new(name, me)
+    bpy.context.scene.collection.objects.link(ob)
+    bpy.context.view_layer.objects.active = ob
+    ob.select_set(True)
+    return ob
+
+
+def grid_plane(name="Plane", nx=20, ny=20, size=2.0, quads=True):
+    bm = bmesh.new()
+    bmesh.ops.create_grid(bm, x_segments=nx, y_segments=ny, size=size / 2)
+    if not quads:
+        bmesh.ops.triangulate(bm, faces=bm.faces[:])
+    me = bpy.data.meshes.new(name)
+    bm.to_mesh(me)
+    bm.free()
+    ob = bpy.data.objects.new(name, me)
+    bpy.context.scene.collection.objects.link(ob)
+    bpy.context.view_layer.objects.active = ob
+    ob.select_set(True)
+    return ob
+
+
+def coords(me):
+    a = np.empty(len(me.vertices) * 3, dtype=np.float32)
+    me.vertices.foreach_get("co", a)
+    return a.reshape(-1, 3).astype(np.float64)
+
+
+def evaluated_coords(ob):
+    dg = bpy.context.evaluated_depsgraph_get()
+    ob_eval = ob.evaluated_get(dg)
+    me = ob_eval.to_mesh()
+    try:
+        return coords(me)
+    finally:
+        ob_eval.to_mesh_clear()
+
+
+def slab_group(ob, name, axis, op, value):
+    """Vertex group of the vertices whose coordinate `axis` satisfies `op value`."""
+    idx = []
+    for v in ob.data.vertices:
+        c = v.co[axis]
+        if (op == "<" and c < value) or (op == ">" and c > value):
+            idx.append(v.index)
+    vg = ob.vertex_groups.new(name=name)
+    vg.add(idx, 1.0, "REPLACE")
+    return idx
+
+
+def add_elastica(ob, fixed="Fixed", handle="Handle", **props):
+    bpy.context.view_layer.objects.active = ob
+    bpy.ops.object.modifier_add(type="DISCRETE_ELASTICA")
+    md = ob.modifiers[-1]
+    check(md.type == "DISCRETE_ELASTICA", "modifier_add did not add a Discrete Elastica")
+    if fixed:
+        md.fixed_vertex_group = fixed
+    if handle:
+        md.handle_vertex_group = handle
+    for k, v in props.items():
+        setattr(md, k, v)
+    return md
+
+
+def bind(ob, md):
+    bpy.context.view_layer.objects.active = ob
+    with bpy.context.temp_override(object=ob, active_object=ob):
+        res = bpy.ops.object.discrete_elastica_bind(modifier=md.name)
+    return res
+
+
+def write_obj(path, ob):
+    """Writes the object's base mesh as triangles (its loop triangles), coordinates exact."""
+    me = ob.data
+    me.calc_loop_triangles()
+    with open(path, "w") as f:
+        for v in me.vertices:
+            f.write("v %.9g %.9g %.9g\n" % tuple(v.co))
+        for t in me.loop_triangles:
+            f.write("f %d %d %d\n" % (t.vertices[0] + 1, t.vertices[1] + 1, t.vertices[2] + 1))
+
+
+def read_obj_vertices(path):
+    out = []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("v "):
+                out.append([float(x) for x in line.split()[1:4]])
+    return np.array(out, dtype=np.float64)
+
+
+def write_indices(path, idx):
+    with open(path, "w") as f:
+        f.write("\n".join(str(i) for i in idx) + "\n")
+
+
+def cli_deform(ob, fixed_idx, handle_idx, matrix, extra=()):
+    """Runs the engine's CLI on the object's base mesh with the given handle matrix (object
+    space, applied to the handle rest positions); returns the deformed positions."""
+    check(os.path.exists(CLI), "CLI not found at %s (build the engine first)" % CLI)
+    with tempfile.TemporaryDirectory() as d:
+        rest = os.path.join(d, "rest.obj")
+        out = os.path.join(d, "out.obj")
+        fi = os.path.join(d, "fixed.txt")
+        hi = os.path.join(d, "handle.txt")
+        write_obj(rest, ob)
+        write_indices(fi, fixed_idx)
+        write_indices(hi, handle_idx)
+        m = " ".join("%.9g" % matrix[r][c] for r in range(4) for c in range(4))
+        cmd = [CLI, "deform", "--in", rest, "--out", out, "--fixed-indices", fi,
+               "--handle-indices", hi, "--handle-matrix", m] + list(extra)
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        check(p.returncode == 0, "CLI failed (%d): %s\n%s" % (p.returncode, " ".join(cmd), p.stderr))
+        return read_obj_vertices(out)
+
+
+def rel_err(a, b):
+    scale = max(np.abs(b).max(), 1e-30)
+    return float(np.abs(a - b).max() / scale)
+
+
+def run(tests):
+    failed = 0
+    for t in tests:
+        name = t.__name__
+        try:
+            t()
+            print("PASS %s" % name, flush=True)
+        except Exception as e:  # noqa: BLE001 - report every failure, keep going
+            failed += 1
+            print("FAIL %s: %s" % (name, e), flush=True)
+            traceback.print_exc()
+    print("%d passed, %d failed" % (len(tests) - failed, failed), flush=True)
+    if failed:
+        sys.exit(1)

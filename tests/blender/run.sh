@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Runs the Blender regression tests with the patched Blender. Each script runs in its own
+# `blender --background --factory-startup` process; a test fails on a Python failure, a
+# crash, or when Blender reports unfreed memory blocks at exit.
+set -uo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+. "$here/../../scripts/common.sh"
+BL="${ELASTICA_BLENDER:-$BLENDER_BIN}"
+export ELASTICA_ARTIFACTS="${ELASTICA_ARTIFACTS:-$ELASTICA_ROOT/out/tests}"
+export ELASTICA_CLI="${ELASTICA_CLI:-$ELASTICA_ROOT/build/elastica}"
+mkdir -p "$ELASTICA_ARTIFACTS"
+failures=0
+
+run_blender() { # name, then blender arguments
+  local name="$1"; shift
+  local logf="$ELASTICA_ARTIFACTS/$name.log"
+  local start=$(date +%s)
+  xvfb-run -a -s "-screen 0 1600x900x24" "$BL" "$@" >"$logf" 2>&1
+  local rc=$?
+  local verdict=PASS
+  if [ $rc -ne 0 ]; then verdict="FAIL (exit $rc)"; fi
+  if grep -q "Not freed memory blocks" "$logf"; then
+    verdict="FAIL (unfreed memory: $(grep -m1 'Not freed memory blocks' "$logf"))"
+  fi
+  if [ "$verdict" != PASS ]; then
+    failures=$((failures + 1))
+    echo "---- $name log ----"; tail -60 "$logf"; echo "-------------------"
+  fi
+  printf '%-28s %s (%ss)\n' "$name" "$verdict" "$(( $(date +%s) - start ))"
+}
+
+common=(--background --factory-startup --debug-memory --python-exit-code 1)
+run_blender ops        "${common[@]}" --python "$here/test_ops.py"
+run_blender reference  "${common[@]}" --python "$here/test_reference.py"
+run_blender reload     --background --factory-startup --debug-memory --python-exit-code 1 \
+  "$ELASTICA_ARTIFACTS/reference.blend" --python "$here/test_reload.py"
+run_blender errors     "${common[@]}" --python "$here/test_errors.py"
+run_blender stack      "${common[@]}" --python "$here/test_stack.py"
+run_blender render     "${common[@]}" --python "$here/test_render.py"
+# The UI test opens a real window (no --background) under Xvfb.
+run_blender ui_window  --factory-startup --debug-memory --python-exit-code 1 \
+  --python "$here/test_ui_window.py"
+if [ $failures -ne 0 ]; then
+  echo "$failures Blender test group(s) failed"
+  exit 1
+fi
+echo "all Blender tests passed; artifacts in $ELASTICA_ARTIFACTS"

@@ -1,0 +1,117 @@
+"""Every error shows its message in the modifier and passes the mesh through unchanged."""
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from elastica_testlib import *  # noqa: E402,F401,F403
+
+
+def small_bar():
+    reset_scene()
+    ob = grid_bar(nx=3, ny=3, nz=12, size=(1.0, 1.0, 4.0))
+    fixed = slab_group(ob, "Fixed", 2, "<", -1.9)
+    handle = slab_group(ob, "Handle", 2, ">", 1.9)
+    empty = bpy.data.objects.new("Driver", None)
+    empty.location = (0.0, 0.0, 2.0)
+    bpy.context.scene.collection.objects.link(empty)
+    return ob, empty, fixed, handle
+
+
+def expect_error(ob, md, fragment, input_co=None):
+    got = evaluated_coords(ob)
+    msg = md.error_message
+    check(fragment.lower() in msg.lower(), "expected an error containing %r, got %r" % (fragment, msg))
+    inp = coords(ob.data) if input_co is None else input_co
+    check(np.array_equal(got, inp, equal_nan=True),
+          "mesh not passed through unchanged on error %r" % msg)
+    print("error shown: %r" % msg)
+
+
+def test_no_group():
+    ob, empty, fixed, handle = small_bar()
+    md = add_elastica(ob, fixed=None, handle=None)
+    res = bind(ob, md)
+    check(not md.is_bound, "bound without any vertex group")
+    expect_error(ob, md, "Set a Fixed or a Handle vertex group")
+
+
+def test_empty_group():
+    ob, empty, fixed, handle = small_bar()
+    ob.vertex_groups.new(name="Nothing")
+    md = add_elastica(ob, fixed="Fixed", handle="Nothing")
+    bind(ob, md)
+    check(not md.is_bound, "bound with an empty handle group")
+    expect_error(ob, md, "'Nothing' is empty")
+
+
+def test_missing_group_after_bind():
+    ob, empty, fixed, handle = small_bar()
+    md = add_elastica(ob, handle_object=empty)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed")
+    ob.vertex_groups.remove(ob.vertex_groups["Handle"])
+    ob.data.update()
+    if md.handle_vertex_group == "":
+        # Blender cleared the reference: the modifier then runs with the fixed group only.
+        print("handle group reference cleared by Blender on removal")
+        return
+    expect_error(ob, md, "not found")
+
+
+def test_vertex_count_changed():
+    ob, empty, fixed, handle = small_bar()
+    md = add_elastica(ob, handle_object=empty)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed")
+    n = len(ob.data.vertices)
+    bm = bmesh.new()
+    bm.from_mesh(ob.data)
+    bm.verts.new((5.0, 5.0, 5.0))
+    bm.to_mesh(ob.data)
+    bm.free()
+    ob.data.update()
+    expect_error(ob, md, "Vertices changed from %d to %d, bind again" % (n, n + 1))
+
+
+def test_nan_handle_coordinate():
+    ob, empty, fixed, handle = small_bar()
+    md = add_elastica(ob, handle_object=empty)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed")
+    empty.rotation_euler = (0.3, 0.0, 0.0)
+    ob.data.vertices[handle[0]].co = (float("nan"), 0.0, 0.0)
+    ob.data.update()
+    expect_error(ob, md, "vertex %d" % handle[0])
+
+
+def test_unconstrained_component_is_singular():
+    reset_scene()
+    ob = grid_bar(nx=2, ny=2, nz=6, size=(1.0, 1.0, 3.0))
+    # A second, separate island with no fixed or handle vertex.
+    bm = bmesh.new()
+    bm.from_mesh(ob.data)
+    bmesh.ops.create_icosphere(bm, subdivisions=2, radius=0.5,
+                               matrix=Matrix.Translation((5.0, 0.0, 0.0)))
+    bm.to_mesh(ob.data)
+    bm.free()
+    slab_group(ob, "Fixed", 2, "<", -1.4)
+    slab_group(ob, "Handle", 2, ">", 1.4)
+    md = add_elastica(ob)
+    bind(ob, md)
+    check(not md.is_bound, "bound although a component has no constraint")
+    expect_error(ob, md, "component")
+
+
+def test_unbind_restores_input():
+    ob, empty, fixed, handle = small_bar()
+    md = add_elastica(ob, handle_object=empty)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed")
+    empty.rotation_euler = (0.5, 0.0, 0.0)
+    moved = evaluated_coords(ob)
+    check(np.abs(moved - coords(ob.data)).max() > 0.05, "handle rotation did not deform")
+    bind(ob, md)  # toggles: unbind
+    check(not md.is_bound, "still bound after Unbind")
+    check(np.array_equal(evaluated_coords(ob), coords(ob.data)), "unbound mesh differs from input")
+
+
+run([test_no_group, test_empty_group, test_missing_group_after_bind, test_vertex_count_changed,
+     test_nan_handle_coordinate, test_unconstrained_component_is_singular,
+     test_unbind_restores_input])

@@ -1,0 +1,87 @@
+"""A bound bar driven by a keyframed empty equals the engine's own result (CLI), frame by
+frame; the file is saved for test_reload.py, which re-evaluates it in a second process."""
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from elastica_testlib import *  # noqa: E402,F401,F403
+
+FRAMES = [1, 8, 16, 24]
+BLEND = os.path.join(ARTIFACTS, "reference.blend")
+
+
+def build_scene(**props):
+    reset_scene()
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 24
+    ob = grid_bar()
+    fixed = slab_group(ob, "Fixed", 2, "<", -4.40)
+    handle = slab_group(ob, "Handle", 2, ">", 4.40)
+    empty = bpy.data.objects.new("Driver", None)
+    empty.location = (0.0, 0.0, 4.45)
+    scene.collection.objects.link(empty)
+    md = add_elastica(ob, handle_object=empty, **props)
+    check(bind(ob, md) == {"FINISHED"}, "bind operator did not finish")
+    check(md.is_bound, "modifier not bound after Bind")
+    check(md.error_message == "", "unexpected error after bind: %r" % md.error_message)
+    bind_world = empty.matrix_world.copy()
+    # Keyframes: rotate 90 degrees about X (a bend) and lift a little.
+    empty.keyframe_insert("rotation_euler", frame=1)
+    empty.keyframe_insert("location", frame=1)
+    empty.rotation_euler = (math.radians(90.0), 0.0, 0.0)
+    empty.location = (0.0, -1.5, 3.5)
+    empty.keyframe_insert("rotation_euler", frame=24)
+    empty.keyframe_insert("location", frame=24)
+    return ob, md, empty, fixed, handle, bind_world
+
+
+def handle_matrix(ob, empty, bind_world):
+    inv = ob.matrix_world.inverted()
+    return (inv @ empty.matrix_world) @ (inv @ bind_world).inverted()
+
+
+def test_keyframed_empty_matches_engine():
+    ob, md, empty, fixed, handle, bind_world = build_scene()
+    rest = coords(ob.data)
+    results = {}
+    for f in FRAMES:
+        bpy.context.scene.frame_set(f)
+        got = evaluated_coords(ob)
+        check(md.error_message == "", "frame %d: error %r" % (f, md.error_message))
+        ref = cli_deform(ob, fixed, handle, handle_matrix(ob, empty, bind_world))
+        err = rel_err(got, ref)
+        print("frame %d: max relative difference to the CLI %.3g" % (f, err))
+        check(err < 1e-5, "frame %d: modifier differs from the engine by %.3g (relative)" % (f, err))
+        # Hard constraints: fixed vertices keep their input exactly.
+        check(np.array_equal(got[fixed], rest[fixed]), "frame %d: fixed vertices moved" % f)
+        results[f] = got
+    # The deformation really animates: the last frame moves the free vertices.
+    moved = np.abs(results[FRAMES[-1]] - rest).max()
+    check(moved > 0.5, "the bar barely moved (%.3g)" % moved)
+    check(np.abs(results[1] - rest).max() < 1e-5, "frame 1 (rest) should reproduce the rest shape")
+    np.save(os.path.join(ARTIFACTS, "reference_frames.npy"),
+            np.stack([results[f] for f in FRAMES]))
+    bpy.ops.wm.save_as_mainfile(filepath=BLEND)
+    check(os.path.exists(BLEND), "file not saved")
+
+
+def test_total_curvature_and_soft_match_engine():
+    for props, extra in (
+        (dict(energy="TOTAL_CURVATURE"), ["--energy", "total-curvature"]),
+        (dict(energy="MEMBRANE", laplacian_type="MEAN_VALUE"),
+         ["--energy", "membrane", "--laplacian", "mean-value"]),
+        (dict(constraint_mode="SOFT", soft_strength=1000.0),
+         ["--constraint", "soft", "--soft-strength", "1000"]),
+    ):
+        ob, md, empty, fixed, handle, bind_world = build_scene(**props)
+        bpy.context.scene.frame_set(16)
+        got = evaluated_coords(ob)
+        check(md.error_message == "", "%s: error %r" % (props, md.error_message))
+        ref = cli_deform(ob, fixed, handle, handle_matrix(ob, empty, bind_world), extra)
+        err = rel_err(got, ref)
+        print("%s: max relative difference to the CLI %.3g" % (props, err))
+        check(err < 1e-5, "%s: modifier differs from the engine by %.3g" % (props, err))
+
+
+run([test_keyframed_empty_matches_engine, test_total_curvature_and_soft_match_engine])

@@ -1,0 +1,118 @@
+"""The modifier in a real stack: quads and n-gons, Hook before it, Displace after it,
+Subdivision Surface (OpenSubdiv) on top, Edit Mode."""
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from elastica_testlib import *  # noqa: E402,F401,F403
+
+
+def plane_with_ngon():
+    """A quad grid whose central 4x4 quads are dissolved into one n-gon."""
+    reset_scene()
+    ob = grid_plane(nx=16, ny=16, size=2.0, quads=True)
+    bm = bmesh.new()
+    bm.from_mesh(ob.data)
+    inner = [f for f in bm.faces if all(abs(v.co.x) < 0.26 and abs(v.co.y) < 0.26 for v in f.verts)]
+    bmesh.ops.dissolve_faces(bm, faces=inner)
+    bm.to_mesh(ob.data)
+    bm.free()
+    check(max(len(p.vertices) for p in ob.data.polygons) > 4, "no n-gon was made")
+    fixed = slab_group(ob, "Fixed", 0, "<", -0.95)
+    handle = slab_group(ob, "Handle", 0, ">", 0.95)
+    return ob, fixed, handle
+
+
+def test_quads_and_ngons_match_engine():
+    ob, fixed, handle = plane_with_ngon()
+    empty = bpy.data.objects.new("Driver", None)
+    empty.location = (1.0, 0.0, 0.0)
+    bpy.context.scene.collection.objects.link(empty)
+    md = add_elastica(ob, handle_object=empty)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed: %r" % md.error_message)
+    bind_world = empty.matrix_world.copy()
+    empty.location = (1.0, 0.0, 0.6)
+    empty.rotation_euler = (0.0, math.radians(-30.0), 0.0)
+    got = evaluated_coords(ob)
+    check(md.error_message == "", md.error_message)
+    T = empty.matrix_world @ bind_world.inverted()
+    ref = cli_deform(ob, fixed, handle, T)
+    err = rel_err(got, ref)
+    print("quads + n-gon: max relative difference to the CLI %.3g" % err)
+    check(err < 1e-5, "differs from the engine by %.3g" % err)
+
+
+def test_hook_before_drives_handle():
+    ob, fixed, handle = plane_with_ngon()
+    hook_ob = bpy.data.objects.new("HookTarget", None)
+    bpy.context.scene.collection.objects.link(hook_ob)
+    hook = ob.modifiers.new("Hook", "HOOK")
+    hook.object = hook_ob
+    hook.vertex_indices_set(handle)
+    md = add_elastica(ob)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed: %r" % md.error_message)
+    t = Vector((0.0, 0.0, 0.7))
+    hook_ob.location = t
+    got = evaluated_coords(ob)
+    check(md.error_message == "", md.error_message)
+    ref = cli_deform(ob, fixed, handle, Matrix.Translation(t))
+    err = rel_err(got, ref)
+    print("hook before: max relative difference to the CLI %.3g" % err)
+    check(err < 1e-5, "hook-driven handle differs from the engine by %.3g" % err)
+
+
+def test_displace_after_and_subsurf_on_top():
+    ob, fixed, handle = plane_with_ngon()
+    empty = bpy.data.objects.new("Driver", None)
+    bpy.context.scene.collection.objects.link(empty)
+    md = add_elastica(ob, handle_object=empty)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed: %r" % md.error_message)
+    empty.location = (0.0, 0.0, 0.5)
+    alone = evaluated_coords(ob)
+    disp = ob.modifiers.new("Displace", "DISPLACE")
+    disp.direction = "Z"
+    disp.strength = 0.4  # no texture: offset (1 - mid_level) * strength = 0.2
+    with_disp = evaluated_coords(ob)
+    check(np.allclose(with_disp, alone + np.array([0.0, 0.0, 0.2]), atol=1e-6),
+          "Displace after Discrete Elastica did not act on its result")
+    sub = ob.modifiers.new("Subdivision", "SUBSURF")
+    sub.levels = 2
+    got = evaluated_coords(ob)
+    # Reference: Subdivision Surface alone on a copy whose base mesh is the deformed result.
+    ref_ob = ob.copy()
+    ref_ob.data = ob.data.copy()
+    bpy.context.scene.collection.objects.link(ref_ob)
+    ref_ob.data.vertices.foreach_set("co", with_disp.astype(np.float32).ravel())
+    ref_ob.data.update()
+    ref_ob.modifiers.clear()
+    s2 = ref_ob.modifiers.new("Subdivision", "SUBSURF")
+    s2.levels = 2
+    ref = evaluated_coords(ref_ob)
+    check(got.shape == ref.shape and got.shape[0] > len(ob.data.vertices),
+          "subdivision did not subdivide (%s)" % (got.shape,))
+    err = float(np.abs(got - ref).max())
+    print("under Subdivision Surface: %d vertices, max difference %.3g" % (got.shape[0], err))
+    check(err < 1e-5, "subdivided result differs by %.3g" % err)
+
+
+def test_edit_mode_evaluates_like_object_mode():
+    ob, fixed, handle = plane_with_ngon()
+    empty = bpy.data.objects.new("Driver", None)
+    bpy.context.scene.collection.objects.link(empty)
+    md = add_elastica(ob, handle_object=empty)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed: %r" % md.error_message)
+    empty.location = (0.0, 0.0, 0.5)
+    obj_mode = evaluated_coords(ob)
+    check(md.show_in_editmode, "modifier should be shown in Edit Mode by default")
+    bpy.ops.object.mode_set(mode="EDIT")
+    edit_mode = evaluated_coords(ob)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    err = float(np.abs(obj_mode - edit_mode).max())
+    print("edit mode vs object mode: %.3g" % err)
+    check(err < 1e-6, "edit mode result differs by %.3g" % err)
+    check(np.abs(edit_mode - coords(ob.data)).max() > 0.1, "edit mode result not deformed")
+
+
+run([test_quads_and_ngons_match_engine, test_hook_before_drives_handle,
+     test_displace_after_and_subsurf_on_top, test_edit_mode_evaluates_like_object_mode])
