@@ -10,6 +10,8 @@
  *   K_i  = (2 pi - sum of the angles at i) / A_i, with pi instead of 2 pi at boundary
  *        vertices (topology is_boundary);
  *   G_i  = max(H_i^2 - K_i, 0), and 0 at boundary vertices.
+ * At a boundary vertex (Lvor X)_i also has an in-plane part pointing into the surface
+ * (one-sided Laplacian), so H_i there is |Lvor X|/2 as defined but not a mean curvature.
  * Rounding noise is snapped to exact zeros so that a flat region has H = K = G = 0
  * exactly (the TOTAL_CURVATURE energy then equals BENDING there):
  *   H_i = 0 when |(Lvor X)_i| <= H_SNAP * sum_j |Lvor_ij| |x_j - x_i| (the magnitude of the
