@@ -1,0 +1,77 @@
+/*
+ * csc.c - allocation-free kernels on a packed cholmod_sparse in CSC form (stype 0, real).
+ * Used in the deform path, where no CHOLMOD routine that might allocate may be called.
+ */
+#include "solver.h"
+
+#include <math.h>
+#include <string.h>
+
+void el_csc_mul(const cholmod_sparse *A, const double *x, double *y)
+{
+  const SuiteSparse_long *Ap = A->p, *Ai = A->i;
+  const double *Ax = A->x;
+  const size_t ncol = A->ncol;
+  memset(y, 0, sizeof(double) * A->nrow);
+  for (size_t j = 0; j < ncol; j++) {
+    const double xj = x[j];
+    if (xj == 0.0) {
+      continue;
+    }
+    for (SuiteSparse_long p = Ap[j]; p < Ap[j + 1]; p++) {
+      y[Ai[p]] += Ax[p] * xj;
+    }
+  }
+}
+
+void el_csc_mul_t(const cholmod_sparse *A, const double *x, double *y)
+{
+  const SuiteSparse_long *Ap = A->p, *Ai = A->i;
+  const double *Ax = A->x;
+  const size_t ncol = A->ncol;
+  for (size_t j = 0; j < ncol; j++) {
+    double s = 0.0;
+    for (SuiteSparse_long p = Ap[j]; p < Ap[j + 1]; p++) {
+      s += Ax[p] * x[Ai[p]];
+    }
+    y[j] = s;
+  }
+}
+
+void el_csc_diag(const cholmod_sparse *A, double *diag)
+{
+  const SuiteSparse_long *Ap = A->p, *Ai = A->i;
+  const double *Ax = A->x;
+  const size_t n = A->nrow < A->ncol ? A->nrow : A->ncol;
+  for (size_t j = 0; j < n; j++) {
+    double d = 0.0;
+    for (SuiteSparse_long p = Ap[j]; p < Ap[j + 1]; p++) {
+      if ((size_t)Ai[p] == j) {
+        d += Ax[p];
+      }
+    }
+    diag[j] = d;
+  }
+}
+
+double el_csc_mean_abs_diag(const cholmod_sparse *A, const int *idx, int count)
+{
+  const SuiteSparse_long *Ap = A->p, *Ai = A->i;
+  const double *Ax = A->x;
+  if (idx == NULL) {
+    count = (int)(A->ncol < A->nrow ? A->ncol : A->nrow);
+  }
+  if (count <= 0) {
+    return 0.0;
+  }
+  double sum = 0.0;
+  for (int k = 0; k < count; k++) {
+    const SuiteSparse_long j = idx ? idx[k] : k;
+    for (SuiteSparse_long p = Ap[j]; p < Ap[j + 1]; p++) {
+      if (Ai[p] == j) {
+        sum += fabs(Ax[p]);
+      }
+    }
+  }
+  return sum / count;
+}

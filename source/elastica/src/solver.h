@@ -1,0 +1,228 @@
+/*
+ * solver.h - declarations shared by the bind/solve side of the engine (partition.c,
+ * hard.c, soft.c, csc.c, direct.c, iterative.c, dend.c, bind.c, deform.c). Not installed;
+ * builds on internal.h, which stays the contract with the operator side.
+ *
+ * Conventions used throughout:
+ *  - "constrained" vertex: FIXED or HANDLE and part of a triangle; "free": FREE and part of
+ *    a triangle; "loose": in no triangle (not part of any system, passed through).
+ *  - The per-coordinate unknown vector has `n` entries (hard: free vertices; soft: all
+ *    non-loose vertices). Three right-hand sides / solutions are stored column-major as
+ *    one n x 3 block: value of coordinate k of unknown i at [k * n + i].
+ *  - Matrices are cholmod_sparse, stype 0, packed, sorted (as in internal.h).
+ */
+#ifndef ELASTICA_SOLVER_H
+#define ELASTICA_SOLVER_H
+
+#include "internal.h"
+
+#include <suitesparse/umfpack.h>
+
+/* ---- partition.c ---------------------------------------------------------------------- */
+
+typedef struct ElPartition {
+  int num_verts;
+  int num_fixed, num_handle; /* constrained (in a triangle) vertices of each role */
+  int num_con;               /* num_fixed + num_handle */
+  int num_free;              /* free vertices in a triangle */
+  int num_active;            /* num_con + num_free: vertices in a triangle */
+  int num_loose;             /* vertices in no triangle (whatever their role) */
+  int num_components;
+  int *con_verts;    /* num_con vertex indices, ascending */
+  int *free_verts;   /* num_free vertex indices, ascending */
+  int *active_verts; /* num_active vertex indices, ascending */
+  /* per vertex: index into con_verts (constrained), free_verts (free) or -1 (loose) */
+  int *vert_slot;
+  /* per vertex: index into active_verts or -1 (loose) */
+  int *active_slot;
+  /* per vertex: its role if FIXED or HANDLE (loose ones included: their target is read),
+   * 0 if FREE */
+  unsigned char *reads_target;
+} ElPartition;
+
+/* Builds the partition and checks that every connected component holds at least one
+ * anchoring vertex. A constrained vertex anchors its component; with soft constraints
+ * (`soft_weights` != NULL, the mesh weights) only one with weight > 0 does, since a zero
+ * penalty does not remove the translation null space of A.
+ * Errors: EL_ERR_NO_CONSTRAINT (no anchoring vertex at all), EL_ERR_UNCONSTRAINED_COMPONENT
+ * (names a vertex of the component and its size), EL_ERR_NO_MEMORY. */
+ElStatus el_partition_build(const ElTopology *topo, const unsigned char *roles,
+                            const double *soft_weights, int soft, ElPartition *r_part,
+                            ElError *err);
+void el_partition_free(ElPartition *part);
+
+/* ---- csc.c: allocation-free kernels on cholmod_sparse (stype 0, CSC) ------------------- */
+
+/* y = A x */
+void el_csc_mul(const cholmod_sparse *A, const double *x, double *y);
+/* y = A^T x */
+void el_csc_mul_t(const cholmod_sparse *A, const double *x, double *y);
+/* diag[i] = A(i, i) (0 if not stored), i < min(nrow, ncol) */
+void el_csc_diag(const cholmod_sparse *A, double *diag);
+/* mean of |A(i,i)| over the listed indices (all if idx == NULL, count = ncol) */
+double el_csc_mean_abs_diag(const cholmod_sparse *A, const int *idx, int count);
+
+/* ---- hard.c / soft.c: the system matrices --------------------------------------------- */
+
+typedef struct ElSystem {
+  int soft;              /* 0 hard, 1 soft */
+  long long n;           /* unknowns per coordinate */
+  cholmod_sparse *M;     /* n x n system matrix (owned) */
+  cholmod_sparse *B;     /* hard: n x num_con coupling K_fc (owned); soft: NULL */
+  double *penalty;       /* soft: n entries, scale * w_i on constrained, 0 on free */
+  double penalty_scale;  /* soft: lambda * mean|diag A| */
+  const int *unknown_verts; /* borrowed from the partition: vertex of each unknown */
+} ElSystem;
+
+/* Hard reduction of the operator K (num_verts square): M = K_ff, B = K_fc. */
+ElStatus el_system_build_hard(const cholmod_sparse *K, const ElPartition *part,
+                              ElSystem *r_sys, cholmod_common *cc, ElError *err);
+/* Soft penalty: M = K_aa + lambda * mean|diag A_aa| * P over the active vertices. */
+ElStatus el_system_build_soft(const cholmod_sparse *K, const cholmod_sparse *A,
+                              const ElPartition *part, const double *weights, double lambda,
+                              ElSystem *r_sys, cholmod_common *cc, ElError *err);
+void el_system_free(ElSystem *sys, cholmod_common *cc);
+
+/* Right-hand side of the constraints, n x 3 column-major, from the constrained
+ * displacements dc (num_con x 3 column-major, d_c = C - X_c):
+ *   hard: rhs = -B d_c ;  soft: rhs_i = penalty_i * d_c(slot of i) on constrained rows. */
+void el_system_constraint_rhs(const ElSystem *sys, const ElPartition *part, const double *dc,
+                              double *rhs);
+
+/* ---- direct.c: factor once, solve without allocation ---------------------------------- */
+
+typedef enum ElDirectKind { EL_DIRECT_NONE = 0, EL_DIRECT_CHOLMOD, EL_DIRECT_UMFPACK } ElDirectKind;
+
+typedef struct ElDirect {
+  ElDirectKind kind;
+  long long n;
+  const cholmod_sparse *A; /* borrowed system matrix (UMFPACK solve refines with it) */
+  /* CHOLMOD */
+  cholmod_factor *L;
+  cholmod_dense *B, *X, *Y, *E; /* n x 3 rhs, solution and solve2 workspaces */
+  /* UMFPACK */
+  void *numeric;
+  double control[UMFPACK_CONTROL];
+  double info[UMFPACK_INFO];
+  SuiteSparse_long *Wi; /* n */
+  double *W;            /* 5 n (iterative refinement) */
+  long long factor_nnz;
+  size_t factor_bytes;  /* UMFPACK numeric object; CHOLMOD counted via cc->memory_inuse */
+  double rcond;
+  int cholmod_not_posdef; /* CHOLMOD was tried first and refused the matrix */
+} ElDirect;
+
+/* Factors A (n x n). symmetric: try CHOLMOD LL^T on the upper triangle, fall back to
+ * UMFPACK if not positive definite; else UMFPACK. Performs one warm-up solve so that the
+ * solve workspaces exist before the first deform.
+ * Errors: EL_ERR_SINGULAR, EL_ERR_NO_MEMORY (with the size), EL_ERR_FACTORIZATION. */
+ElStatus el_direct_factor(ElDirect *d, const cholmod_sparse *A, int symmetric,
+                          cholmod_common *cc, ElError *err);
+/* sol = A^-1 rhs for the three columns (n x 3, column-major). Never allocates. */
+ElStatus el_direct_solve(ElDirect *d, const double *rhs, double *sol, cholmod_common *cc,
+                         ElError *err);
+void el_direct_free(ElDirect *d, cholmod_common *cc);
+
+/* ---- iterative.c: GMRES (hard) / LSQR (soft) ------------------------------------------ */
+
+typedef struct ElIterative {
+  int method;            /* 0 GMRES(m) with Jacobi right preconditioning, 1 LSQR */
+  int n;
+  int m;                 /* GMRES restart length */
+  double tolerance;
+  int max_iterations;
+  const cholmod_sparse *A; /* borrowed */
+  double *inv_diag;      /* GMRES: n, Jacobi preconditioner (1 where diag is 0) */
+  double *V;             /* GMRES: n x (m + 1) Krylov basis */
+  double *H;             /* GMRES: (m + 1) x m Hessenberg */
+  double *cs, *sn, *g, *y; /* GMRES: Givens rotations, rhs, coefficients */
+  double *w, *z;         /* n each: scratch */
+  double *u, *v, *p, *r; /* LSQR: n each */
+  size_t bytes;
+} ElIterative;
+
+typedef struct ElIterativeResult {
+  int iterations;  /* summed over the three coordinates */
+  double residual; /* max relative residual |b - A x| / |b| over the coordinates */
+  int converged;   /* all three reached the tolerance */
+} ElIterativeResult;
+
+ElStatus el_iterative_setup(ElIterative *it, const cholmod_sparse *A, int lsqr,
+                            double tolerance, int max_iterations, ElError *err);
+/* Solves A x = b for the three columns; x holds the warm start on input and the solution
+ * on output (n x 3, column-major). Never allocates. */
+void el_iterative_solve(ElIterative *it, const double *b, double *x, ElIterativeResult *res);
+void el_iterative_free(ElIterative *it);
+
+/* ---- dend.c: detail-preserving nonlinear mode ----------------------------------------- */
+
+typedef struct ElDend {
+  int num_verts, num_tris;
+  int *tris;          /* copy of the triangles (3 * num_tris) */
+  int *corner_start;  /* vertex -> corners CSR (num_verts + 1) */
+  int *corners;       /* 3 * num_tris */
+  double *mu;         /* per entry of `corners` */
+  double *d0;         /* 3 * num_verts: sum mu_c cross_c on the rest mesh */
+  cholmod_sparse *L;  /* the Laplacian (owned) */
+  double strength;    /* lambda_2 * s, absolute */
+  double *e;          /* 3 * num_verts scratch: delta_hat - delta, column-major */
+  double *lte;        /* 3 * num_verts scratch: L^T e, column-major */
+  double *prev;       /* 3 * num_verts previous iterate (interleaved xyz) */
+  double *warm;       /* 3 * num_verts result of the previous deform (interleaved) */
+  int have_warm;
+  double stop_distance; /* detail_tolerance * bbox diagonal */
+  int max_outer;
+  size_t bytes;
+} ElDend;
+
+/* Bind-time part: mu, d0, L^T L, the relative strength. Takes ownership of L on success
+ * and on failure. r_K receives K = A + strength * L^T L (caller frees). */
+ElStatus el_dend_setup(ElDend *dd, const ElTopology *topo, const double *rest,
+                       const cholmod_sparse *A, cholmod_sparse *L, const ElPartition *part,
+                       const ElParams *params, cholmod_sparse **r_K, cholmod_common *cc,
+                       ElError *err);
+void el_dend_free(ElDend *dd, cholmod_common *cc);
+
+/* ---- the handle (bind.c, deform.c) ---------------------------------------------------- */
+
+struct ElBind {
+  cholmod_common cc;
+  int cc_started;
+  ElParams params;
+  int num_verts, num_tris;
+  double *rest;         /* 3 * num_verts copy of the rest coordinates */
+  ElPartition part;
+  ElSystem sys;
+  int use_direct;
+  ElDirect direct;
+  ElIterative iter;
+  int use_dend;
+  ElDend dend;
+  /* deform workspaces, all allocated at bind */
+  double *dc;           /* num_con x 3 constrained displacements */
+  double *rhs_con;      /* n x 3 constraint part of the right-hand side */
+  double *rhs;          /* n x 3 full right-hand side */
+  double *sol;          /* n x 3 solution (iterative warm start) */
+  double *out;          /* 3 * num_verts output before it is copied to the caller */
+  double *targets_d;    /* 3 * num_verts double copy of float targets */
+  size_t own_bytes;
+  ElBindInfo info;
+};
+
+/* One solve of the bound system: sol = M^-1 rhs, direct or iterative (warm-started from
+ * sol). Accumulates iterative statistics into *res. */
+ElStatus el_bind_solve(ElBind *b, const double *rhs, double *sol, ElIterativeResult *res,
+                       ElError *err);
+
+/* Writes rest + displacement of the unknowns into out (3 * num_verts, interleaved) for the
+ * system's unknown vertices only. */
+void el_scatter_solution(const ElBind *b, const double *sol, double *out);
+
+/* DEND per-deform loop (dend.c). On entry b->out holds the constrained/loose entries of the
+ * output and b->rhs_con the constraint right-hand side; on success b->out is the result. */
+ElStatus el_dend_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElError *err);
+
+/* Monotonic wall clock in seconds. */
+double el_now_seconds(void);
+
+#endif /* ELASTICA_SOLVER_H */

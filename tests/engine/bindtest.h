@@ -1,0 +1,127 @@
+/*
+ * bindtest.h - helpers shared by the bind/deform tests (test_bind_deform.c,
+ * test_solvers.c, test_dend.c, test_errors.c). Header-only (static functions), on top of
+ * support/testmesh.h. Every helper exits through TM_CHECK on failure.
+ */
+#ifndef BINDTEST_H
+#define BINDTEST_H
+
+#include "elastica.h"
+#include "testmesh.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *bt_lap_name[EL_LAPLACIAN_COUNT] = {"constant",      "umbrella",
+                                                       "fujiwara",      "cotan-voronoi",
+                                                       "mean-value",    "cotan"};
+static const char *bt_energy_name[4] = {"membrane", "bending", "combined", "total-curvature"};
+
+static inline void *bt_alloc(size_t bytes)
+{
+  void *p = malloc(bytes > 0 ? bytes : 1);
+  TM_CHECK(p != NULL, "out of memory (%zu bytes)", bytes);
+  return p;
+}
+
+static inline double *bt_doubles(size_t count)
+{
+  return (double *)bt_alloc(sizeof(double) * count);
+}
+
+/* Bounding-box diagonal of the vertex coordinates. */
+static inline double bt_bbox_diag(const TmMesh *m)
+{
+  double lo[3] = {DBL_MAX, DBL_MAX, DBL_MAX}, hi[3] = {-DBL_MAX, -DBL_MAX, -DBL_MAX};
+  for (int v = 0; v < m->num_verts; v++) {
+    for (int k = 0; k < 3; k++) {
+      lo[k] = fmin(lo[k], m->co[3 * v + k]);
+      hi[k] = fmax(hi[k], m->co[3 * v + k]);
+    }
+  }
+  return sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+              (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+/* Roles by x coordinate: x <= x_fixed -> FIXED, x >= x_handle -> HANDLE, else FREE. */
+static inline void bt_roles_by_x(TmMesh *m, double x_fixed, double x_handle)
+{
+  for (int v = 0; v < m->num_verts; v++) {
+    const double x = m->co[3 * v];
+    m->roles[v] = x <= x_fixed ? EL_ROLE_FIXED : (x >= x_handle ? EL_ROLE_HANDLE
+                                                                : EL_ROLE_FREE);
+  }
+}
+
+/* Targets = rest, with HANDLE vertices rotated by `angle` (radians) about the axis through
+ * `center` parallel to `axis` (unit), then translated by `shift` (may be NULL). */
+static inline void bt_targets_rotate(const TmMesh *m, const double center[3],
+                                     const double axis[3], double angle,
+                                     const double shift[3], double *targets)
+{
+  const double c = cos(angle), s = sin(angle);
+  memcpy(targets, m->co, sizeof(double) * 3 * (size_t)m->num_verts);
+  for (int v = 0; v < m->num_verts; v++) {
+    if (m->roles[v] != EL_ROLE_HANDLE) {
+      continue;
+    }
+    const double p[3] = {m->co[3 * v] - center[0], m->co[3 * v + 1] - center[1],
+                         m->co[3 * v + 2] - center[2]};
+    const double kd = axis[0] * p[0] + axis[1] * p[1] + axis[2] * p[2];
+    const double kx[3] = {axis[1] * p[2] - axis[2] * p[1], axis[2] * p[0] - axis[0] * p[2],
+                          axis[0] * p[1] - axis[1] * p[0]};
+    for (int k = 0; k < 3; k++) {
+      /* Rodrigues */
+      targets[3 * v + k] = center[k] + p[k] * c + kx[k] * s + axis[k] * kd * (1.0 - c) +
+                           (shift ? shift[k] : 0.0);
+    }
+  }
+}
+
+/* max_i |a_i - b_i| over 3 * n entries */
+static inline double bt_max_diff(const double *a, const double *b, int n)
+{
+  double m = 0.0;
+  for (int i = 0; i < 3 * n; i++) {
+    const double d = fabs(a[i] - b[i]);
+    if (!(d <= m)) {
+      m = d;
+    }
+  }
+  return m;
+}
+
+static inline ElBind *bt_bind(const TmMesh *m, const ElParams *p, const char *what)
+{
+  ElMeshInput in = tm_input(m);
+  ElBind *b = NULL;
+  ElError err;
+  memset(&err, 0, sizeof(err));
+  const ElStatus st = el_bind(&in, p, &b, &err);
+  TM_CHECK(st == EL_OK && b != NULL, "%s: el_bind returned %s: %s", what, el_status_name(st),
+           err.message);
+  return b;
+}
+
+static inline void bt_deform(ElBind *b, const double *targets, double *out,
+                             ElDeformInfo *info, const char *what)
+{
+  ElError err;
+  memset(&err, 0, sizeof(err));
+  const ElStatus st = el_deform(b, targets, out, info, &err);
+  TM_CHECK(st == EL_OK, "%s: el_deform returned %s: %s", what, el_status_name(st),
+           err.message);
+}
+
+/* Binds, deforms once, frees; out receives the result. */
+static inline void bt_solve_once(const TmMesh *m, const ElParams *p, const double *targets,
+                                 double *out, ElDeformInfo *info, const char *what)
+{
+  ElBind *b = bt_bind(m, p, what);
+  bt_deform(b, targets, out, info, what);
+  el_bind_free(b);
+}
+
+#endif /* BINDTEST_H */
