@@ -9,7 +9,8 @@
  *   - Gauss-Bonnet: sum K_i A_i = 4 pi to 1e-9 on spheres (also jittered) and on the closed
  *     box bar; on a disc-like grid sum K_i A_i = 2 pi (chi = 1, boundary uses pi);
  *   - sum of mixed areas = total triangle area (Meyer's partition), also with obtuse
- *     triangles (jittered mesh);
+ *     triangles (jittered mesh); hand values for an obtuse and an equilateral triangle;
+ *   - |H| = |Lvor X| / 2 with Lvor from el_laplacian (jittered sphere);
  *   - flat plane: G = 0 exactly everywhere, H = K = 0 exactly at interior vertices (at a
  *     boundary vertex Lvor X has an in-plane part, so H != 0 there by definition);
  *   - bumped plane: G > 0 at some interior vertex, H != 0 at the bump top with the sign of
@@ -229,8 +230,56 @@ static void test_loose_and_degenerate(void)
   tm_free(&d);
 }
 
+/* Mixed areas by hand: one obtuse triangle (0,0) (2,0) (1,0.5), area 0.5, obtuse at the
+ * apex: apex 0.5/2, the two others 0.5/4. Plus an equilateral one: area/3 each. */
+static void test_mixed_area_hand(void)
+{
+  const double co[18] = {0, 0, 0, 2, 0, 0, 1, 0.5, 0, 10, 0, 0, 12, 0, 0, 11, sqrt(3.0), 0};
+  const int tris[6] = {0, 1, 2, 3, 4, 5};
+  ElMeshInput in = {6, co, 2, tris, NULL, NULL};
+  double A[6];
+  TM_STATUS(el_curvature(&in, NULL, NULL, NULL, A, NULL), EL_OK);
+  TM_NEAR(A[0], 0.125, 1e-15);
+  TM_NEAR(A[1], 0.125, 1e-15);
+  TM_NEAR(A[2], 0.25, 1e-15);
+  for (int v = 3; v < 6; v++) {
+    TM_NEAR(A[v], sqrt(3.0) / 3.0, 1e-14);
+  }
+}
+
+/* H agrees with the public cotan-Voronoi Laplacian: |(Lvor X)_i| / 2 = |H_i|. */
+static void test_h_matches_laplacian(void)
+{
+  TmMesh m = tm_icosphere(2, 1.7);
+  tm_jitter(&m, 0.05, 13);
+  const int n = m.num_verts;
+  Curv c = curv(&m);
+  ElMeshInput in = tm_input(&m);
+  ElSparse *L = NULL;
+  TM_STATUS(el_laplacian(&in, EL_LAPLACIAN_COTAN_VORONOI, &L, NULL), EL_OK);
+  double *x = malloc(n * sizeof(double)), *lx = malloc(3 * n * sizeof(double));
+  for (int k = 0; k < 3; k++) {
+    for (int v = 0; v < n; v++) {
+      x[v] = m.co[3 * v + k];
+    }
+    el_sparse_mul_vec(L, x, lx + k * n);
+  }
+  for (int v = 0; v < n; v++) {
+    const double len = sqrt(lx[v] * lx[v] + lx[n + v] * lx[n + v] +
+                            lx[2 * n + v] * lx[2 * n + v]);
+    TM_NEAR(fabs(c.H[v]), 0.5 * len, 1e-10 * len);
+  }
+  free(x);
+  free(lx);
+  el_sparse_free(L);
+  curv_free(&c);
+  tm_free(&m);
+}
+
 int main(void)
 {
+  test_mixed_area_hand();
+  test_h_matches_laplacian();
   test_sphere();
   test_gauss_bonnet_irregular();
   test_flat_and_bump();
