@@ -98,9 +98,12 @@ static const char *help_text =
     "  elastica demo [--out DIR]  (default DIR: elastica-demo)\n"
     "  The seed's experiment: the 3762-vertex bar (10 x 10 x 89 segments, 1 x 1 x 8.9),\n"
     "  fixed z < 0.15 (161 vertices), handle z > 8.65 (201), hard constraints, cotan\n"
-    "  Laplacian; a 90-degree twist about the bar's axis and a 90-degree bend (rotation about\n"
-    "  x through the handle centroid), each with bending and total-curvature energy; and the\n"
-    "  seed's bumped plane (2115 vertices, 90 fixed, 180 handle) rotated 30 degrees about y.\n"
+    "  Laplacian: a 90-degree twist about the bar's long axis (rotation of the handle about\n"
+    "  z through its centroid) and a 90-degree bend (the rigid motion a quarter-circle bend\n"
+    "  of the same length gives the end: -90 degrees about x through (0, 2zc/pi - zc/2,\n"
+    "  zc/2), zc = the handle centroid's z), each with bending and total-curvature energy,\n"
+    "  the bend also with DEND; and the seed's bumped plane (2115 vertices, 90 fixed, 180\n"
+    "  handle) rotated 30 degrees about y (handle end up).\n"
     "  Writes DIR/*_rest.obj, the deformed OBJs (vertex colours: fixed red, handle green),\n"
     "  the index files DIR/*_fixed.txt, DIR/*_handle.txt and the matching `elastica deform`\n"
     "  command lines in DIR/commands.sh; prints times.\n"
@@ -646,9 +649,8 @@ static int run_deform(const CliMesh *m, const unsigned char *roles, const double
     if (ro->frames > 1 || params->solver == EL_SOLVER_ITERATIVE ||
         params->detail != EL_DETAIL_NONE)
       report("frame %d/%d: deform %.6f s (engine %.6f s), iterations %d, residual %.3g, "
-             "converged %d%s",
-             f, ro->frames, times[f - 1], di.seconds, di.iterations, di.residual, di.converged,
-             params->detail == EL_DETAIL_DEND ? "" : "");
+             "converged %d",
+             f, ro->frames, times[f - 1], di.seconds, di.iterations, di.residual, di.converged);
     if (params->detail == EL_DETAIL_DEND)
       report("frame %d/%d: DEND outer iterations %d", f, ro->frames, di.detail_iterations);
     if (ro->out_frames) {
@@ -1018,26 +1020,34 @@ static int cmd_demo(Args *a)
   fprintf(cmds, "#!/bin/sh\n# The demo's deformations as `elastica deform` commands (run from "
                 "this directory).\nset -e\n");
 
+  /* bend90: a rigid motion of the handle that a bar bent into a quarter circle of the
+   * same length would give its end: rotate -90 degrees about x through the pivot
+   * (0, 2 zc / pi - zc / 2, zc / 2), zc = the handle centroid's z (its end then points
+   * along +y at (0, 2 zc / pi, 2 zc / pi)). */
   typedef struct Case {
-    const char *mesh;  /* "bar" or "plane" */
+    const char *mesh; /* "bar" or "plane" */
     const char *name;
     const char *axis;
     double degrees;
+    int bend_pivot;   /* pivot of bend90 instead of the handle centroid */
     ElEnergy energy;
+    ElDetail detail;
   } Case;
   static const Case cases[] = {
-      {"bar", "twist90", "z", 90.0, EL_ENERGY_BENDING},
-      {"bar", "twist90", "z", 90.0, EL_ENERGY_TOTAL_CURVATURE},
-      {"bar", "bend90", "x", 90.0, EL_ENERGY_BENDING},
-      {"bar", "bend90", "x", 90.0, EL_ENERGY_TOTAL_CURVATURE},
-      {"plane", "rot30", "y", -30.0, EL_ENERGY_BENDING},
-      {"plane", "rot30", "y", -30.0, EL_ENERGY_TOTAL_CURVATURE},
+      {"bar", "twist90", "z", 90.0, 0, EL_ENERGY_BENDING, EL_DETAIL_NONE},
+      {"bar", "twist90", "z", 90.0, 0, EL_ENERGY_TOTAL_CURVATURE, EL_DETAIL_NONE},
+      {"bar", "bend90", "x", -90.0, 1, EL_ENERGY_BENDING, EL_DETAIL_NONE},
+      {"bar", "bend90", "x", -90.0, 1, EL_ENERGY_TOTAL_CURVATURE, EL_DETAIL_NONE},
+      {"bar", "bend90", "x", -90.0, 1, EL_ENERGY_BENDING, EL_DETAIL_DEND},
+      {"plane", "rot30", "y", -30.0, 0, EL_ENERGY_BENDING, EL_DETAIL_NONE},
+      {"plane", "rot30", "y", -30.0, 0, EL_ENERGY_TOTAL_CURVATURE, EL_DETAIL_NONE},
   };
+  enum { NUM_CASES = (int)(sizeof(cases) / sizeof(cases[0])) };
   typedef struct Row {
     RunResult r;
     int ok;
   } Row;
-  Row rows[6];
+  Row rows[NUM_CASES];
   memset(rows, 0, sizeof(rows));
 
   for (int mi = 0; mi < 2 && !rc; mi++) {
@@ -1073,28 +1083,45 @@ static int cmd_demo(Args *a)
       printf("%s: %d vertices, %d triangles; fixed %d (%s), handle %d (%s), free %d -> %s\n",
              mesh_name, m.num_verts, m.num_tris, c[1], fslab, c[2], hslab, c[0], path);
     }
-    for (int ci = 0; ci < 6 && !rc; ci++) {
+    for (int ci = 0; ci < NUM_CASES && !rc; ci++) {
       const Case *cs = &cases[ci];
       if (strcmp(cs->mesh, mesh_name)) continue;
       ElParams p;
       el_params_default(&p);
       p.energy = cs->energy;
+      p.detail = cs->detail;
       CliTransform tr;
       cli_transform_init(&tr);
       tr.has_rotation = 1;
       tr.degrees = cs->degrees;
       cli_parse_axis(cs->axis, tr.axis);
+      char pivot_opt[128] = "";
+      if (cs->bend_pivot) {
+        double zc = 0.0;
+        int nh = 0;
+        for (int i = 0; i < m.num_verts; i++)
+          if (roles[i] == EL_ROLE_HANDLE) zc += m.co[3 * (size_t)i + 2], nh++;
+        zc /= nh;
+        tr.has_pivot = 1;
+        tr.pivot[0] = 0.0;
+        tr.pivot[1] = 2.0 * zc / 3.14159265358979323846 - 0.5 * zc;
+        tr.pivot[2] = 0.5 * zc;
+        snprintf(pivot_opt, sizeof(pivot_opt), " --pivot %.17g,%.17g,%.17g", tr.pivot[0],
+                 tr.pivot[1], tr.pivot[2]);
+      }
       const char *en = enum_name(energy_names, cs->energy);
-      snprintf(path, sizeof(path), "%s/%s_%s_%s.obj", dir, mesh_name, cs->name, en);
+      const char *suffix = cs->detail == EL_DETAIL_DEND ? "_dend" : "";
+      snprintf(path, sizeof(path), "%s/%s_%s_%s%s.obj", dir, mesh_name, cs->name, en, suffix);
       RunOpts ro = {frames, path, NULL, 0, rgb};
-      report("--- %s %s, %s energy", mesh_name, cs->name, en);
+      report("--- %s %s, %s energy%s", mesh_name, cs->name, en, suffix);
       rc = run_deform(&m, roles, NULL, &p, &tr, &ro, &rows[ci].r);
       rows[ci].ok = rc == 0;
       fprintf(cmds,
               "elastica deform --in %s_rest.obj --fixed %s_fixed.txt --handle %s_handle.txt "
-              "--rotate %g --axis %s --energy %s --out %s_%s_%s.obj\n",
-              mesh_name, mesh_name, mesh_name, cs->degrees, cs->axis, en, mesh_name, cs->name,
-              en);
+              "--rotate %g --axis %s%s --energy %s%s --out %s_%s_%s%s.obj\n",
+              mesh_name, mesh_name, mesh_name, cs->degrees, cs->axis, pivot_opt, en,
+              cs->detail == EL_DETAIL_DEND ? " --detail dend" : "", mesh_name, cs->name, en,
+              suffix);
     }
     free(roles);
     free(rgb);
@@ -1106,11 +1133,12 @@ static int cmd_demo(Args *a)
   printf("\n| mesh | deformation | energy | solver | system n | factor nnz | bind (s) | "
          "deform (s) | max handle error | max displacement |\n");
   printf("|---|---|---|---|---:|---:|---:|---:|---:|---:|\n");
-  for (int ci = 0; ci < 6; ci++) {
+  for (int ci = 0; ci < NUM_CASES; ci++) {
     const Case *cs = &cases[ci];
     const RunResult *r = &rows[ci].r;
-    printf("| %s | %s %s %g deg | %s | %s | %lld | %lld | %.4f | %.5f | %.2g | %.4f |\n",
+    printf("| %s | %s (%s %g deg) | %s%s | %s | %lld | %lld | %.4f | %.5f | %.2g | %.4f |\n",
            cs->mesh, cs->name, cs->axis, cs->degrees, enum_name(energy_names, cs->energy),
+           cs->detail == EL_DETAIL_DEND ? " + DEND" : "",
            r->info.factorized ? (r->info.used_cholmod ? "CHOLMOD" : "UMFPACK") : "iterative",
            r->info.system_size, r->info.factor_nnz, r->bind_seconds, r->deform_median,
            r->max_constraint_err, r->max_displacement);
