@@ -15,17 +15,18 @@
  * sum_c mu_c n_c = delta_i is solved in the regularized minimum-norm sense
  *     mu = C^T (C C^T + eps I)^-1 delta_i,   eps = EL_DEND_EPS_REL * trace(C C^T),
  * (C = [n_c]); the regularization keeps mu bounded at flat or nearly flat vertices, where
- * C C^T is (nearly) rank one. d0_i = sum_c mu_c n_c is what the cross products reproduce
- * on the rest mesh (d0_i = delta_i up to eps when the n_c span R^3).
+ * C C^T is (nearly) rank one (see EL_DEND_EPS_REL for the value and why).
+ * d0_i = sum_c mu_c n_c is what the cross products reproduce on the rest mesh
+ * (d0_i -> delta_i as eps -> 0 when the n_c span R^3).
  *
  * Deform, iteration k: d_i = sum_c mu_c n_c(X'^(k-1)) (67), and
  *     delta_hat_i = delta_i + (|d0_i| / |d_i|) d_i - d0_i,
  * i.e. the reproducible part d0_i of delta_i is rotated onto the current direction of d_i
- * at its rest length (68), the rest (tangential, not representable by cross products)
- * part is kept. Where the n_c span R^3 this is the seed's delta_hat = |delta| d / |d|;
- * unlike that formula it gives delta_hat = delta bitwise on the rest mesh whatever eps and
- * the Laplacian, so targets at rest reproduce the rest shape exactly. Where |d_i| ~ 0
- * (collapsed 1-ring) delta_hat_i = delta_i.
+ * at its rest length (68), the rest (not representable by the cross products, or removed
+ * by the regularization) is kept. Where d0_i = delta_i this is the seed's
+ * delta_hat = |delta| d / |d|; unlike that formula it gives delta_hat = delta bitwise on
+ * the rest mesh whatever eps and the Laplacian, so targets at rest reproduce the rest
+ * shape exactly. Where |d_i| ~ 0 (collapsed 1-ring) delta_hat_i = delta_i.
  *
  * Start: the previous deform's result (warm start, with the current targets on hard
  * constraints) or, without one, the linear solution of K (delta_hat = delta). Stop when
@@ -40,8 +41,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Relative Tikhonov regularization of the per-vertex 3 x 3 system C C^T. */
-#define EL_DEND_EPS_REL 1.0e-6
+/* Relative Tikhonov regularization of the per-vertex 3 x 3 system C C^T. Measured on
+ * jittered bars bent by 30 and 90 degrees (every energy but total curvature x every
+ * Laplacian): with 1e-6 or 1e-3 the iteration does not settle for the uniform-weight
+ * Laplacians (constant, umbrella, Fujiwara), whose delta has large tangential parts that
+ * the nearly coplanar n_c of a flat 1-ring can only reproduce with huge, unstable mu;
+ * with 1e-1 every 30-degree case converges within 4 iterations and every 90-degree case
+ * but one (mean-value combined) within 10. The price: up to ~1/(1 + 3 * 0.1) of delta_i is left unrotated at
+ * vertices whose n_c span R^3, which costs little accuracy at the default strength. */
+#define EL_DEND_EPS_REL 1.0e-1
 /* |d_i| below this fraction of |d0_i| counts as a collapsed 1-ring. */
 #define EL_DEND_COLLAPSE 1.0e-12
 
