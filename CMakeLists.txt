@@ -61,3 +61,28 @@ foreach(src ${ELASTICA_TEST_SOURCES})
   target_link_libraries(${name} PRIVATE elastica_engine)
   add_test(NAME engine.${name} COMMAND ${name})
 endforeach()
+
+# ---- CLI tests, and the CLI sources the benchmark uses (owner: CLI/bench; keep last) ----
+# bench.c uses the generators and selection of source/cli; they are compiled into the
+# benchmark here (the bench/*.c glob above only picks up bench.c).
+set(ELASTICA_CLI_LIB_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/meshio.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/meshgen.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/select.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/transform.c)
+if(TARGET elastica_bench)
+  target_sources(elastica_bench PRIVATE ${ELASTICA_CLI_LIB_SOURCES})
+  target_compile_options(elastica_bench PRIVATE -Wall -Wextra -Wno-unused-parameter)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/test_cli_units.c)
+  add_executable(test_cli_units ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/test_cli_units.c
+    ${ELASTICA_CLI_LIB_SOURCES})
+  target_include_directories(test_cli_units PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/source/cli)
+  target_compile_options(test_cli_units PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  target_link_libraries(test_cli_units PRIVATE elastica_engine)
+  add_test(NAME cli.units COMMAND test_cli_units ${CMAKE_CURRENT_BINARY_DIR}/cli-test-units)
+endif()
+if(TARGET elastica_cli AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/test_cli.sh)
+  add_test(NAME cli.commands COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/test_cli.sh
+    $<TARGET_FILE:elastica_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli-test-commands)
+endif()
