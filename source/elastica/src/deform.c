@@ -71,7 +71,7 @@ static ElStatus deform_core(ElBind *b, const double *targets, ElDeformInfo *r_in
     if (!isfinite(t[0]) || !isfinite(t[1]) || !isfinite(t[2])) {
       return el_error_set(err, EL_ERR_NONFINITE,
                           "the target of %s vertex %zu is not finite (%g, %g, %g); fix the "
-                          "handle transform",
+                          "positions given for the fixed and handle vertices",
                           role_name(b, v), v, t[0], t[1], t[2]);
     }
   }
