@@ -16,9 +16,10 @@
  *       b. the process: this test defines malloc/calloc/realloc/free/posix_memalign/
  *          aligned_alloc itself, forwarding to glibc's __libc_* functions and counting
  *          calls while a deform runs; the executable's definitions interpose those of
- *          libc for the shared SuiteSparse libraries too. The count must be 0. (Not
- *          compiled under AddressSanitizer, which owns malloc; under valgrind the count
- *          still works because valgrind replaces the __libc_* functions in libc.)
+ *          libc for the shared SuiteSparse libraries too. The count must be 0; a bind
+ *          must count > 20 calls, proving the counter is live. (Not compiled under
+ *          AddressSanitizer, which owns malloc; under valgrind, which replaces malloc in
+ *          the executable as well, the counter sees nothing and only check a. applies.)
  *  3. iterative cap: max_iterations 3 returns EL_OK, converged 0, iterations 9;
  *  4. warm start: the same deform again needs no iteration; after
  *     el_bind_reset_warm_start it needs as many as the first time; targets at rest return
@@ -38,6 +39,7 @@
 
 static atomic_long g_alloc_calls;
 static atomic_int g_counting;
+static int g_counter_works; /* set by the sanity check in test_no_alloc */
 
 #if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
 #define BT_COUNT_MALLOC 1
@@ -205,7 +207,8 @@ static void check_no_alloc(const ElParams *p, const char *what)
            b->cc.memory_usage);
   TM_CHECK(calls == 0, "%s: %ld allocator calls during 8 deforms", what, calls);
   printf("%-40s no allocation in 8 deforms (cc count %zu, process %s)\n", what, count0,
-         BT_COUNT_MALLOC ? "counted" : "not counted under ASan");
+         g_counter_works ? "counted"
+                         : "not counted: allocator replaced by ASan or valgrind");
   el_bind_free(b);
   free(targets);
   free(out);
@@ -228,7 +231,12 @@ static void test_no_alloc(void)
     atomic_store(&g_counting, 1);
     const ElStatus st = el_bind(&in, &p, &b, NULL);
     atomic_store(&g_counting, 0);
-    TM_CHECK(st == EL_OK && atomic_load(&g_alloc_calls) > 20,
+    TM_CHECK(st == EL_OK, "bind for the counter check");
+    /* valgrind replaces malloc & co. in the executable too, so the counter sees nothing
+     * there (its LD_PRELOAD names vgpreload); everywhere else it must see the bind */
+    const char *preload = getenv("LD_PRELOAD");
+    g_counter_works = atomic_load(&g_alloc_calls) > 20;
+    TM_CHECK(g_counter_works || (preload != NULL && strstr(preload, "vgpreload") != NULL),
              "the allocation counter does not work: %ld calls in el_bind",
              atomic_load(&g_alloc_calls));
     el_bind_free(b);
