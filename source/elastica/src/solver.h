@@ -150,7 +150,8 @@ typedef struct ElIterativeResult {
 ElStatus el_iterative_setup(ElIterative *it, const cholmod_sparse *A, int lsqr,
                             double tolerance, int max_iterations, ElError *err);
 /* Solves A x = b for the three columns; x holds the warm start on input and the solution
- * on output (n x 3, column-major). Never allocates. */
+ * on output (n x 3, column-major). Never allocates. Accumulates into *res, which the
+ * caller starts at {0, 0.0, 1}: iterations added, residual = max, converged = and. */
 void el_iterative_solve(ElIterative *it, const double *b, double *x, ElIterativeResult *res);
 void el_iterative_free(ElIterative *it);
 
