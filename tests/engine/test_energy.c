@@ -9,7 +9,7 @@
  *   - symmetric Laplacians (constant, cotan) give symmetric A for membrane, bending and
  *     combined; umbrella does not (irregular mesh);
  *   - TOTAL_CURVATURE on a flat (irregular) plane equals BENDING entry for entry (G = 0);
- *     on a bumped plane it differs and equals L L x + 2 s G (L x), s_i = L_ii / Lvor_ii,
+ *     on a bumped plane it differs and equals L L x - 2 s G (L x), s_i = L_ii / Lvor_ii,
  *     G from el_curvature; with cotan it is not symmetric there;
  *   - parameter errors (bad energy, negative stretch, ARAP) and degenerate meshes return
  *     their status with a message and leave *r_A NULL.
@@ -199,7 +199,7 @@ static void test_total_curvature(void)
   }
   tm_free(&f);
 
-  /* bumped: differs, and matches L L x + 2 s G L x */
+  /* bumped: differs, and matches L L x - 2 s G L x */
   TmMesh b = tm_grid(11, 11, 2.0, 2.0, 1, 0.4);
   const int n = b.num_verts;
   double *G = malloc(n * sizeof(double)), *x = malloc(n * sizeof(double));
@@ -222,7 +222,7 @@ static void test_total_curvature(void)
     for (int i = 0; i < n; i++) {
       const double li = el_sparse_get(L, i, i), vi = el_sparse_get(Lvor, i, i);
       const double s = (li != 0.0 && vi != 0.0) ? li / vi : 1.0;
-      const double expect = llx[i] + 2.0 * s * G[i] * lx[i];
+      const double expect = llx[i] - 2.0 * s * G[i] * lx[i];
       TM_NEAR(y[i], expect, 1e-12 * (scale + fabs(2.0 * s * G[i] * lx[i])));
       diff = fmax(diff, fabs(y[i] - yb[i]));
     }

@@ -22,9 +22,10 @@
  *   MEMBRANE          A = -L
  *   BENDING           A = L^2
  *   COMBINED          A = -k_s L + k_b L^2
- *   TOTAL_CURVATURE   A = L^2 + 2 Gs L,  Gs = diag(s_i * G_i), G_i = max(H_i^2 - K_i, 0)
- *     (the seed's (L^2 - 2 L G) written for L ~ +Delta, with G applied after L as the
- *      Euler-Lagrange equation  Delta H + 2 H (H^2 - K) = 0  with H n = Delta X gives; the
+ *   TOTAL_CURVATURE   A = L^2 - 2 Gs L,  Gs = diag(s_i * G_i), G_i = max(H_i^2 - K_i, 0)
+ *     (the seed's (L^2 - 2 L G), eq. 56, with G applied after L so that A * 1 = 0 and the
+ *      result stays translation invariant; -2 Gs L = 2 Gs (-L) adds stiffness where the rest
+ *      surface is curved, so A stays well conditioned on meshes with sharp creases; the
  *      factor s_i = L_ii / Lvor_ii expresses G in the units of the chosen Laplacian).
  *
  * Threading: a handle may be used by one thread at a time; different handles are

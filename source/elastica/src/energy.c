@@ -5,7 +5,7 @@
  *   MEMBRANE          A = -L
  *   BENDING           A = L * L
  *   COMBINED          A = -k_s L + k_b L * L          (k_s = params->stretch, k_b = bend)
- *   TOTAL_CURVATURE   A = L * L + 2 Gs L,  Gs = diag(s_i G_i),
+ *   TOTAL_CURVATURE   A = L * L - 2 Gs L,  Gs = diag(s_i G_i),
  *                     G_i = max(H_i^2 - K_i, 0) of the rest mesh (curvature.c),
  *                     s_i = L_ii / Lvor_ii, Lvor the cotangent/Voronoi Laplacian
  *                     (s_i = 1 if either diagonal is 0; s_i = 1 when L is Lvor).
@@ -164,7 +164,7 @@ cholmod_sparse *el_build_energy(const ElTopology *topo, const double *co,
       }
       LL = cholmod_l_ssmult(L, L, 0, 1, 1, cc);
       if (LL != NULL) {
-        A = add_scaled(LL, GL, 1.0, 2.0, cc);
+        A = add_scaled(LL, GL, 1.0, -2.0, cc);
       }
       break;
   }
