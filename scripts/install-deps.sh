@@ -3,7 +3,7 @@
 set -euo pipefail
 . "$(dirname "$0")/common.sh"
 PKGS=(build-essential cmake ninja-build ccache pkg-config rsync patch xz-utils
-  libsuitesparse-dev libosd-dev
+  libsuitesparse-dev libopenblas0-pthread libosd-dev
   libpng-dev libjpeg-dev zlib1g-dev libzstd-dev libfreetype-dev libepoxy-dev
   python3-dev python3-numpy python3-scipy
   libx11-dev libxi-dev libxxf86vm-dev libxrandr-dev libxfixes-dev libxkbcommon-dev libgl-dev

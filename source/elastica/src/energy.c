@@ -198,6 +198,29 @@ int el_sparse_is_symmetric(const cholmod_sparse *A, cholmod_common *cc)
   if (AT == NULL) {
     return 0;
   }
+  /* Fast path: A and A^T are both sorted, so equal patterns can be compared entry by
+   * entry in O(nnz) without forming A - A^T. */
+  {
+    const SuiteSparse_long n = (SuiteSparse_long)A->ncol;
+    const SuiteSparse_long *Ap = A->p, *Ai = A->i, *Tp = AT->p, *Ti = AT->i;
+    const double *Ax = A->x, *Tx = AT->x;
+    int same_pattern = 1;
+    for (SuiteSparse_long j = 0; j <= n && same_pattern; j++) {
+      same_pattern = Ap[j] == Tp[j];
+    }
+    for (SuiteSparse_long k = 0; same_pattern && k < Ap[n]; k++) {
+      same_pattern = Ai[k] == Ti[k];
+    }
+    if (same_pattern) {
+      double amax = 0.0, dmax = 0.0;
+      for (SuiteSparse_long k = 0; k < Ap[n]; k++) {
+        amax = fmax(amax, fabs(Ax[k]));
+        dmax = fmax(dmax, fabs(Ax[k] - Tx[k]));
+      }
+      cholmod_l_free_sparse(&AT, cc);
+      return dmax <= 1.0e-12 * amax;
+    }
+  }
   cholmod_sparse *D = add_scaled(Am, AT, 1.0, -1.0, cc);
   cholmod_l_free_sparse(&AT, cc);
   if (D == NULL) {
