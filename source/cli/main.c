@@ -41,7 +41,8 @@ static const char *help_text =
     "\n"
     "SELECTION (every vertex is FIXED, HANDLE or FREE; options may be repeated = union)\n"
     "  --fixed FILE          index file: 0-based vertex indices separated by white space,\n"
-    "  --handle FILE         '#' starts a comment\n"
+    "  --handle FILE         '#' starts a comment (aliases: --fixed-indices,\n"
+    "                        --handle-indices)\n"
     "  --fixed-slab EXPR     vertices whose REST position satisfies EXPR: AXIS OP VALUE,\n"
     "  --handle-slab EXPR    AXIS x|y|z, OP < <= > >=, e.g. 'x<-0.45', 'z>=2.0'; join\n"
     "                        conditions with & for a box: 'x>0&x<1&y<0.5'\n"
@@ -390,6 +391,10 @@ static int parse_sel_opt(Args *a, const char *opt, SelOpts *s, int *rc)
 {
   int bad = 0;
   const char *val;
+  /* --fixed-indices / --handle-indices: aliases of --fixed / --handle (the Blender
+   * regression tests' spelling). */
+  if (!strcmp(opt, "--fixed-indices")) opt = "--fixed";
+  if (!strcmp(opt, "--handle-indices")) opt = "--handle";
   if (!strcmp(opt, "--fixed") || !strcmp(opt, "--handle") || !strcmp(opt, "--fixed-slab") ||
       !strcmp(opt, "--handle-slab") || !strcmp(opt, "--weights")) {
     val = args_value(a, &bad);
@@ -741,8 +746,12 @@ static int cmd_deform(Args *a)
   if (ro.out_frames) {
     /* The pattern must contain exactly one integer conversion. */
     const char *p = strchr(ro.out_frames, '%');
-    if (!p || strchr(p + 1, '%') || !strpbrk(p, "di"))
-      return fail(EXIT_USAGE, "--out-frames: pattern needs one %%d (e.g. frame_%%03d.obj)");
+    const char *q = p ? p + 1 : NULL;
+    while (q && (*q == '0' || *q == '-' || *q == '+' || *q == ' ')) q++;
+    while (q && *q >= '0' && *q <= '9') q++;
+    if (!p || (*q != 'd' && *q != 'i') || strchr(q, '%'))
+      return fail(EXIT_USAGE, "--out-frames: pattern needs exactly one %%d (e.g. "
+                  "frame_%%03d.obj)");
   }
   if (ro.out && cli_mesh_format_from_path(ro.out) == CLI_FMT_UNKNOWN)
     return fail(EXIT_USAGE, "--out %s: unknown format (use .obj, .off or .ply)", ro.out);

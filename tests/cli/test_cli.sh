@@ -98,6 +98,9 @@ nexact=$(grep -v '^#' handle.txt | awk 'NR==FNR{h[$1+1]=1; next} (FNR in h)' - b
 grep -v '^#' fixed.txt | awk 'NR==FNR{h[$1+1]=1; next} (FNR in h)' - a.txt >fa2.txt
 grep -v '^#' fixed.txt | awk 'NR==FNR{h[$1+1]=1; next} (FNR in h)' - b.txt >fb2.txt
 cmp -s fa2.txt fb2.txt && ok || bad "fixed vertices moved"
+# The Blender regression test's spelling (--fixed-indices/--handle-indices, %.9g matrix).
+run_expect 0 "" "$E" deform --in bar.obj --out tr4.obj --fixed-indices fixed.txt --handle-indices handle.txt --handle-matrix "$T"
+cmp -s tr2.obj tr4.obj && ok || bad "--fixed-indices/--handle-indices differ from --fixed/--handle"
 # Same matrix from a file gives the same result.
 printf '# translation\n%s\n' "$T" >m.txt
 run_expect 0 "" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --handle-matrix-file m.txt --out tr3.obj
@@ -183,6 +186,7 @@ run_expect 2 "expected constant" "$E" deform --in bar.obj --fixed fixed.txt --la
 run_expect 2 "both fixed and handle" "$E" deform --in bar.obj --fixed fixed.txt --handle fixed.txt
 run_expect 2 "unknown format" "$E" deform --in bar.obj --fixed fixed.txt --out x.stl
 run_expect 2 "unknown command" "$E" frobnicate
+run_expect 2 "exactly one %d" "$E" deform --in bar.obj --fixed fixed.txt --out-frames 'f_%s.obj'
 run_expect 1 "EL_ERR_NO_CONSTRAINT" "$E" deform --in bar.obj --out x.obj
 run_expect 1 "EL_ERR_UNSUPPORTED" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail arap
 run_expect 1 "EL_ERR_INVALID_ARGUMENT" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --energy combined --stretch -1
