@@ -17,7 +17,11 @@ log "Blender demo"
 xvfb-run -a -s "-screen 0 1600x900x24" "$BLENDER_BIN" --background --factory-startup \
   --python-exit-code 1 --python "$ELASTICA_ROOT/demo/make_demo.py" -- "$out"
 log "screenshot of the modifier panel"
-ELASTICA_ARTIFACTS="$out" xvfb-run -a -s "-screen 0 1600x900x24" "$BLENDER_BIN" \
-  --factory-startup --python-exit-code 1 --python "$ELASTICA_ROOT/tests/blender/test_ui_window.py" \
-  >"$out/ui.log" 2>&1 || { tail -20 "$out/ui.log"; exit 1; }
+for mode in --background ""; do
+  file=""; [ -z "$mode" ] && file="$out/ui_scene.blend"
+  ELASTICA_ARTIFACTS="$out" xvfb-run -a -s "-screen 0 2400x1300x24" "$BLENDER_BIN" $mode \
+    --factory-startup --python-exit-code 1 $file \
+    --python "$ELASTICA_ROOT/tests/blender/test_ui_window.py" >"$out/ui.log" 2>&1 \
+    || { tail -20 "$out/ui.log"; exit 1; }
+done
 log "done: open $out/elastica_demo.blend in $BLENDER_BIN, or look at $out/contact_sheet.png"

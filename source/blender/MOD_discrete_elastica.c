@@ -18,6 +18,8 @@
  * Every failure shows its message in the panel and leaves the input positions unchanged.
  */
 
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "BLI_utildefines.h"
@@ -170,6 +172,15 @@ static uint64_t hash_words(uint64_t h, const void *data, size_t len)
   return h;
 }
 
+static void set_message(ElError *r_err, const char *format, ...)
+{
+  va_list args;
+  va_start(args, format);
+  vsnprintf(r_err->message, sizeof(r_err->message), format, args);
+  va_end(args);
+  r_err->status = EL_ERR_INVALID_ARGUMENT;
+}
+
 /**
  * Reads the vertex groups into `rt->roles` and `rt->weights`.
  * \return false (with the error set on the modifier) when a group is missing or empty or no
@@ -179,14 +190,14 @@ static bool read_roles(DiscreteElasticaModifierData *demd,
                        Object *ob,
                        Mesh *mesh,
                        DiscreteElasticaRuntime *rt,
-                       const int verts_num)
+                       const int verts_num,
+                       ElError *r_err)
 {
-  ModifierData *md = &demd->modifier;
   const bool has_fixed = demd->fixed_grp_name[0] != '\0';
   const bool has_handle = demd->handle_grp_name[0] != '\0';
 
   if (!has_fixed && !has_handle) {
-    BKE_modifier_set_error(ob, md, "Set a Fixed or a Handle vertex group");
+    set_message(r_err, "Set a Fixed or a Handle vertex group");
     return false;
   }
 
@@ -195,15 +206,14 @@ static bool read_roles(DiscreteElasticaModifierData *demd,
   if (has_fixed) {
     MOD_get_vgroup(ob, mesh, demd->fixed_grp_name, &dvert_fixed, &index_fixed);
     if (index_fixed == -1) {
-      BKE_modifier_set_error(ob, md, "Fixed vertex group '%s' not found", demd->fixed_grp_name);
+      set_message(r_err, "Fixed vertex group '%s' not found", demd->fixed_grp_name);
       return false;
     }
   }
   if (has_handle) {
     MOD_get_vgroup(ob, mesh, demd->handle_grp_name, &dvert_handle, &index_handle);
     if (index_handle == -1) {
-      BKE_modifier_set_error(
-          ob, md, "Handle vertex group '%s' not found", demd->handle_grp_name);
+      set_message(r_err, "Handle vertex group '%s' not found", demd->handle_grp_name);
       return false;
     }
   }
@@ -243,11 +253,11 @@ static bool read_roles(DiscreteElasticaModifierData *demd,
   }
 
   if (has_fixed && fixed_num == 0) {
-    BKE_modifier_set_error(ob, md, "Fixed vertex group '%s' is empty", demd->fixed_grp_name);
+    set_message(r_err, "Fixed vertex group '%s' is empty", demd->fixed_grp_name);
     return false;
   }
   if (has_handle && handle_num == 0) {
-    BKE_modifier_set_error(ob, md, "Handle vertex group '%s' is empty", demd->handle_grp_name);
+    set_message(r_err, "Handle vertex group '%s' is empty", demd->handle_grp_name);
     return false;
   }
   return true;
@@ -366,9 +376,14 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
   Object *ob = ctx->object;
 
   if (!(demd->flag & MOD_DELASTICA_BIND) && demd->bind_coords == NULL) {
-    /* Not bound: pass the mesh through. */
-    if (md->runtime) {
-      freeRuntimeData(md->runtime);
+    /* Not bound: pass the mesh through. If the last Bind failed, keep showing why. */
+    DiscreteElasticaRuntime *rt = (DiscreteElasticaRuntime *)md->runtime;
+    if (rt != NULL && rt->bind == NULL && rt->bind_error.status != EL_OK &&
+        rt->verts_num == verts_num) {
+      BKE_modifier_set_error(ob, md, "Bind failed: %s", rt->bind_error.message);
+    }
+    else if (rt != NULL) {
+      freeRuntimeData(rt);
       md->runtime = NULL;
     }
     return;
@@ -409,7 +424,20 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
   }
 
   DiscreteElasticaRuntime *rt = runtime_ensure(demd, verts_num);
-  if (!read_roles(demd, ob, mesh, rt, verts_num)) {
+  ElError roles_err = {EL_OK, ""};
+  if (!read_roles(demd, ob, mesh, rt, verts_num, &roles_err)) {
+    if (is_binding) {
+      if (rt->bind) {
+        el_bind_free(rt->bind);
+        rt->bind = NULL;
+      }
+      rt->bind_error = roles_err;
+      rt->signature = 0;
+      BKE_modifier_set_error(ob, md, "Bind failed: %s", roles_err.message);
+    }
+    else {
+      BKE_modifier_set_error(ob, md, "%s", roles_err.message);
+    }
     return;
   }
 
@@ -560,6 +588,8 @@ static void freeData(ModifierData *md)
   MEM_SAFE_FREE(demd->bind_coords);
   demd->bind_verts_num = 0;
   demd->bind_tris_num = 0;
+  freeRuntimeData(md->runtime);
+  md->runtime = NULL;
 }
 
 static bool isDisabled(const struct Scene *UNUSED(scene),
@@ -748,7 +778,8 @@ ModifierTypeInfo modifierType_DiscreteElastica = {
     /* structSize */ sizeof(DiscreteElasticaModifierData),
     /* srna */ &RNA_DiscreteElasticaModifier,
     /* type */ eModifierTypeType_OnlyDeform,
-    /* flags */ eModifierTypeFlag_AcceptsMesh | eModifierTypeFlag_SupportsEditmode,
+    /* flags */ eModifierTypeFlag_AcceptsMesh | eModifierTypeFlag_SupportsEditmode |
+        eModifierTypeFlag_EnableInEditmode,
     /* icon */ ICON_MOD_MESHDEFORM,
     /* copyData */ copyData,
 

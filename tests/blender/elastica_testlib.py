@@ -118,10 +118,14 @@ def add_elastica(ob, fixed="Fixed", handle="Handle", **props):
 
 
 def bind(ob, md):
+    """Presses Bind (or Unbind). Returns the operator's result set, or the error message it
+    reported (a failed bind reports an error, which bpy raises as RuntimeError)."""
     bpy.context.view_layer.objects.active = ob
     with bpy.context.temp_override(object=ob, active_object=ob):
-        res = bpy.ops.object.discrete_elastica_bind(modifier=md.name)
-    return res
+        try:
+            return bpy.ops.object.discrete_elastica_bind(modifier=md.name)
+        except RuntimeError as e:
+            return str(e)
 
 
 def write_obj(path, ob):

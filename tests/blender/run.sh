@@ -15,7 +15,7 @@ run_blender() { # name, then blender arguments
   local name="$1"; shift
   local logf="$ELASTICA_ARTIFACTS/$name.log"
   local start=$(date +%s)
-  xvfb-run -a -s "-screen 0 1600x900x24" "$BL" "$@" >"$logf" 2>&1
+  xvfb-run -a -s "-screen 0 ${XVFB_SIZE:-1600x900}x24" "$BL" "$@" >"$logf" 2>&1
   local rc=$?
   local verdict=PASS
   if [ $rc -ne 0 ]; then verdict="FAIL (exit $rc)"; fi
@@ -37,9 +37,10 @@ run_blender reload     --background --factory-startup --debug-memory --python-ex
 run_blender errors     "${common[@]}" --python "$here/test_errors.py"
 run_blender stack      "${common[@]}" --python "$here/test_stack.py"
 run_blender render     "${common[@]}" --python "$here/test_render.py"
-# The UI test opens a real window (no --background) under Xvfb.
-run_blender ui_window  --factory-startup --debug-memory --python-exit-code 1 \
-  --python "$here/test_ui_window.py"
+# The UI test opens a real window (no --background) under Xvfb, on a scene saved first.
+run_blender ui_scene   "${common[@]}" --python "$here/test_ui_window.py"
+XVFB_SIZE=2400x1300 run_blender ui_window  --factory-startup --debug-memory --python-exit-code 1 \
+  "$ELASTICA_ARTIFACTS/ui_scene.blend" --python "$here/test_ui_window.py"
 if [ $failures -ne 0 ]; then
   echo "$failures Blender test group(s) failed"
   exit 1

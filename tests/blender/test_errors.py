@@ -32,6 +32,7 @@ def test_no_group():
     ob, empty, fixed, handle = small_bar()
     md = add_elastica(ob, fixed=None, handle=None)
     res = bind(ob, md)
+    check(isinstance(res, str) and "vertex group" in res, "Bind should report an error: %r" % (res,))
     check(not md.is_bound, "bound without any vertex group")
     expect_error(ob, md, "Set a Fixed or a Handle vertex group")
 
@@ -40,7 +41,8 @@ def test_empty_group():
     ob, empty, fixed, handle = small_bar()
     ob.vertex_groups.new(name="Nothing")
     md = add_elastica(ob, fixed="Fixed", handle="Nothing")
-    bind(ob, md)
+    res = bind(ob, md)
+    check(isinstance(res, str) and "empty" in res, "Bind should report an error: %r" % (res,))
     check(not md.is_bound, "bound with an empty handle group")
     expect_error(ob, md, "'Nothing' is empty")
 
@@ -95,7 +97,8 @@ def test_unconstrained_component_is_singular():
     slab_group(ob, "Fixed", 2, "<", -1.4)
     slab_group(ob, "Handle", 2, ">", 1.4)
     md = add_elastica(ob)
-    bind(ob, md)
+    res = bind(ob, md)
+    check(isinstance(res, str) and "component" in res, "Bind should report an error: %r" % (res,))
     check(not md.is_bound, "bound although a component has no constraint")
     expect_error(ob, md, "component")
 
