@@ -44,7 +44,7 @@ def build(bind=True):
     bar.select_set(True)
 
     fixed = [v.index for v in me.vertices if v.co.z < -4.40]
-    handle = [v.index for v in me.vertices if v.co.z > 4.40]
+    handle = [v.index for v in me.vertices if v.co.z > 4.20]
     bar.vertex_groups.new(name="Fixed").add(fixed, 1.0, "REPLACE")
     bar.vertex_groups.new(name="Handle").add(handle, 1.0, "REPLACE")
 
@@ -88,12 +88,12 @@ def build(bind=True):
 
 def _camera_and_look(scene):
     cam_data = bpy.data.cameras.new("Camera")
-    cam_data.lens = 40
+    cam_data.lens = 33
     cam = bpy.data.objects.new("Camera", cam_data)
-    cam.location = (17.0, -9.0, 8.0)
+    cam.location = (20.0, 5.0, 7.0)
     scene.collection.objects.link(cam)
     target = bpy.data.objects.new("Camera Target", None)
-    target.location = (0.0, -1.8, 4.6)
+    target.location = (0.0, -2.0, 4.6)
     scene.collection.objects.link(target)
     con = cam.constraints.new("TRACK_TO")
     con.target = target

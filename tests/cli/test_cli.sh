@@ -6,6 +6,7 @@
 # is translation invariant) and the handle exactly; faces survive; OFF/PLY paths; frames;
 # demo output; and that bad input gives a non-zero exit status with a useful message.
 
+# shellcheck disable=SC2015  # "check && ok || bad": ok always succeeds
 E=${1:?usage: test_cli.sh ELASTICA WORKDIR}
 W=${2:?usage: test_cli.sh ELASTICA WORKDIR}
 case $E in /*) ;; *) E=$(cd "$(dirname "$E")" && pwd)/$(basename "$E") ;; esac
