@@ -11,6 +11,9 @@
  *   - TOTAL_CURVATURE on a flat (irregular) plane equals BENDING entry for entry (G = 0);
  *     on a bumped plane it differs and equals L L x - 2 s G (L x), s_i = L_ii / Lvor_ii,
  *     G from el_curvature; with cotan it is not symmetric there;
+ *   - on a box bar (grid triangles with exact right angles, whose cotangent weight is 0)
+ *     the internal operator stores no exact zero for any energy and cotan Laplacian (the
+ *     stored pattern is what CHOLMOD orders and fills), while BENDING still equals L (L x);
  *   - parameter errors (bad energy, negative stretch, ARAP) and degenerate meshes return
  *     their status with a message and leave *r_A NULL.
  */
@@ -338,8 +341,62 @@ static void test_internal(void)
   tm_free(&m);
 }
 
+/* No stored exact zeros: right-angle cotangents are dropped from L and from A. */
+static void test_no_stored_zeros(void)
+{
+  TmMesh m = tm_box_bar(3, 3, 8, 1.0, 1.0, 2.0);
+  ElMeshInput in = tm_input(&m);
+  ElTopology topo;
+  ElError err;
+  TM_STATUS(el_topology_build(&in, &topo, &err), EL_OK);
+  cholmod_common cc;
+  el_cholmod_start(&cc);
+  ElParams p;
+  el_params_default(&p);
+  const int nv = m.num_verts;
+  for (int en = 0; en <= EL_ENERGY_TOTAL_CURVATURE; en++) {
+    p.energy = (ElEnergy)en;
+    cholmod_sparse *L = NULL;
+    cholmod_sparse *A = el_build_energy(&topo, m.co, &p, &L, &cc, &err);
+    TM_CHECK(A != NULL && L != NULL, "el_build_energy: %s", err.message);
+    const SuiteSparse_long *Ap = A->p, *Lp = L->p;
+    const double *Ax = A->x, *Lx = L->x;
+    long zeros = 0;
+    for (SuiteSparse_long k = 0; k < Ap[nv]; k++) {
+      zeros += Ax[k] == 0.0;
+    }
+    for (SuiteSparse_long k = 0; k < Lp[nv]; k++) {
+      zeros += Lx[k] == 0.0;
+    }
+    TM_CHECK(zeros == 0, "energy %d: %ld stored exact zeros in A or L", en, zeros);
+    cholmod_l_free_sparse(&A, &cc);
+    cholmod_l_free_sparse(&L, &cc);
+  }
+  cholmod_l_finish(&cc);
+  el_topology_free(&topo);
+  /* The values are unchanged: bending A x = L (L x) through the public API. */
+  ElSparse *A = energy(&m, EL_LAPLACIAN_COTAN, EL_ENERGY_BENDING, 1.0, 1.0);
+  ElSparse *Lp = laplacian(&m, EL_LAPLACIAN_COTAN);
+  double *x = malloc(sizeof(double) * 4 * (size_t)nv);
+  double *y = x + nv, *t = x + 2 * nv, *z = x + 3 * nv;
+  fill_random(x, nv, 7u);
+  el_sparse_mul_vec(A, x, y);
+  el_sparse_mul_vec(Lp, x, t);
+  el_sparse_mul_vec(Lp, t, z);
+  double d = 0.0;
+  for (int i = 0; i < nv; i++) {
+    d = fmax(d, fabs(y[i] - z[i]));
+  }
+  TM_CHECK(d <= 1e-12 * (1.0 + vmax_abs(z, nv)), "bending != L L on the bar: %g", d);
+  free(x);
+  el_sparse_free(A);
+  el_sparse_free(Lp);
+  tm_free(&m);
+}
+
 int main(void)
 {
+  test_no_stored_zeros();
   test_constants_and_formulas();
   test_symmetry();
   test_total_curvature();

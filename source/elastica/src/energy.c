@@ -141,6 +141,15 @@ cholmod_sparse *el_build_energy(const ElTopology *topo, const double *co,
   if (L == NULL) {
     return NULL;
   }
+  /* Exact zeros (the cotangent of a right angle, as on every grid primitive) are dropped
+   * before the products: CHOLMOD orders and factors the pattern, so stored zeros would
+   * only add fill (a 1 x 1 x 8.9 box bar: 32 % of L^2's stored entries, 30 % more factor).
+   * Dropping only exact zeros leaves every value, and so every result, unchanged. */
+  if (!cholmod_l_drop(0.0, L, cc)) {
+    el_cholmod_error(cc, err, "building the energy operator");
+    cholmod_l_free_sparse(&L, cc);
+    return NULL;
+  }
   cholmod_sparse *A = NULL, *LL = NULL, *GL = NULL;
   const char *what = "building the energy operator";
   switch (params->energy) {
@@ -170,8 +179,9 @@ cholmod_sparse *el_build_energy(const ElTopology *topo, const double *co,
   }
   cholmod_l_free_sparse(&LL, cc);
   cholmod_l_free_sparse(&GL, cc);
-  if (A == NULL) {
+  if (A == NULL || !cholmod_l_drop(0.0, A, cc)) {
     el_cholmod_error(cc, err, what);
+    cholmod_l_free_sparse(&A, cc);
     cholmod_l_free_sparse(&L, cc);
     return NULL;
   }
