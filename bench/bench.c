@@ -118,6 +118,7 @@ typedef struct CaseResult {
   int used_cholmod, factorized, fell_back;
   double mem_mb;
   double bind_s, deform_med_s, deform_min_s;
+  double bind_op_s, bind_factor_s; /* ElBindInfo's split of the bind */
   /* GMRES, seed settings */
   double it_bind_s, it50_s;
   int it50_iters, it50_conv;
@@ -606,6 +607,8 @@ static void run_case(const CaseDef *cd, const Options *o, CaseResult *r)
   r->factorized = bi.factorized;
   r->fell_back = bi.fell_back;
   r->mem_mb = (double)bi.memory_bytes / (1024.0 * 1024.0);
+  r->bind_op_s = bi.operator_seconds;
+  r->bind_factor_s = bi.factor_seconds;
   progress("%s: direct deform x %d", cd->name, o->reps);
   for (int k = 0; k < o->reps; k++) {
     ElDeformInfo di;
@@ -961,10 +964,11 @@ int main(int argc, char **argv)
   for (int c = 0; c < NUM_CASES; c++) {
     if (!ran[c]) continue;
     const CaseResult *r = &res[c];
-    printf("- %s: %d triangles; el_energy_operator %.3f s, 2-ring extraction %.3f s, matvec "
+    printf("- %s: %d triangles; engine bind = operators %.3f s + factor %.3f s; "
+           "el_energy_operator %.3f s, 2-ring extraction %.3f s, matvec "
            "check %.1e, A stored nnz %lld of which non-zero %lld, bare A_ff nnz %lld, bare "
            "factor lnz %lld (%s)%s%s; case total %.1f s%s%s\n",
-           g_cases[c].name, r->nt, r->op_s, r->extract_s, r->matvec_check, r->op_stored_nnz,
+           g_cases[c].name, r->nt, r->bind_op_s, r->bind_factor_s, r->op_s, r->extract_s, r->matvec_check, r->op_stored_nnz,
            r->op_found_nnz, r->bare_nnz,
            r->bare_lnnz, r->bare_super ? "supernodal" : "simplicial",
            r->bare_ok ? "" : "; bare: ", r->bare_ok ? "" : r->bare_msg, r->total_s,

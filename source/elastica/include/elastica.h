@@ -182,6 +182,9 @@ typedef struct ElBindInfo {
   long long factor_nnz;   /* nonzeros of the factor(s), 0 if none */
   size_t memory_bytes;    /* approximate memory held by the handle */
   double bind_seconds;    /* wall time of el_bind */
+  double operator_seconds; /* of which: topology, Laplacian, energy, reduced system */
+  double factor_seconds;   /* of which: ordering, factorization, condition estimate,
+                              solve workspaces (or the iterative set-up) */
 } ElBindInfo;
 
 ElStatus el_bind_info(const ElBind *bind, ElBindInfo *r_info);

@@ -216,10 +216,13 @@ ElStatus el_bind(const ElMeshInput *mesh, const ElParams *params, ElBind **r_bin
   cholmod_l_free_sparse(&A, &b->cc);
 
   symmetric = b->sys.n > 0 ? el_sparse_is_symmetric(b->sys.M, &b->cc) : 1;
+  const double t1 = el_now_seconds();
   st = bind_solver(b, symmetric, &e);
   if (st != EL_OK) {
     goto fail;
   }
+  b->info.factor_seconds = el_now_seconds() - t1;
+  b->info.operator_seconds = t1 - t0;
   st = bind_alloc_workspaces(b, mesh->rest_co, &e);
   if (st != EL_OK) {
     goto fail;
