@@ -90,10 +90,10 @@ def _camera_and_look(scene):
     cam_data = bpy.data.cameras.new("Camera")
     cam_data.lens = 33
     cam = bpy.data.objects.new("Camera", cam_data)
-    cam.location = (20.0, 5.0, 7.0)
+    cam.location = (15.5, 4.5, 6.0)
     scene.collection.objects.link(cam)
     target = bpy.data.objects.new("Camera Target", None)
-    target.location = (0.0, -2.0, 4.6)
+    target.location = (0.0, -1.9, 4.45)
     scene.collection.objects.link(target)
     con = cam.constraints.new("TRACK_TO")
     con.target = target
