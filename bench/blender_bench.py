@@ -22,8 +22,10 @@ minus the same median with the modifier disabled (the Hook and depsgraph cost). 
 taken between the two modifiers of the same run. The two methods are not the same
 mathematics (Laplacian Deform: a least-squares membrane with rotated Laplacian coordinates;
 Discrete Elastica: the bending energy, exact at the constraints): this compares what an
-artist pays per frame and per bind. Sanity checks (they fail the run): no NaN, the handle
-and fixed vertices of Discrete Elastica's output equal its input exactly.
+artist pays per frame and per bind. Sanity checks (they fail the run): no NaN, both move the
+free vertices (the last column: the largest displacement from the modifier's input at the last
+frame), and the handle and fixed vertices of Discrete Elastica's output equal its input
+exactly.
 """
 import math
 import os
@@ -167,12 +169,12 @@ def run_case(verts, faces, kind, frames):
     if not np.all(np.isfinite(out)):
         raise SystemExit("%s: non-finite output" % kind)
     moved = float(np.abs(out - inp).max())
+    if moved < 0.5:
+        raise SystemExit("%s: the free vertices did not follow the handle (%.3g)" % (kind, moved))
     if kind == "elastica":
         con = fixed + handle
         if not np.array_equal(out[con], inp[con]):
             raise SystemExit("elastica: constrained vertices differ from the input")
-        if moved < 0.5:
-            raise SystemExit("elastica: the free vertices did not follow (%.3g)" % moved)
     md.show_viewport = False
     base_s = time_frames(scene, frames)
     md.show_viewport = True
@@ -199,15 +201,16 @@ def main():
         "",
         "| vertices | Elastica bind | Laplacian Deform bind | bind ratio (LD / E) "
         "| Elastica frame (net) | Laplacian Deform frame (net) | frame ratio (LD / E, net) "
-        "| Hook-only frame |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| Hook-only frame | max move E / LD |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for n, r in rows:
         e, l = r["elastica"], r["laplacian"]
         ratio = (l["net"] / e["net"]) if e["net"] > 0 else float("inf")
-        lines.append("| %d | %.4f | %.4f | %.2f | %.5f (%.5f) | %.5f (%.5f) | %.2f | %.5f |" % (
-            n, e["bind"], l["bind"], l["bind"] / e["bind"], e["frame"], e["net"], l["frame"],
-            l["net"], ratio, e["base"]))
+        lines.append("| %d | %.4f | %.4f | %.2f | %.5f (%.5f) | %.5f (%.5f) | %.2f | %.5f "
+                     "| %.2f / %.2f |" % (
+                         n, e["bind"], l["bind"], l["bind"] / e["bind"], e["frame"], e["net"],
+                         l["frame"], l["net"], ratio, e["base"], e["moved"], l["moved"]))
     text = "\n".join(lines) + "\n"
     print(text)
     if opts["out"]:
