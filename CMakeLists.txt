@@ -66,6 +66,7 @@ endforeach()
 # bench.c uses the generators and selection of source/cli; they are compiled into the
 # benchmark here (the bench/*.c glob above only picks up bench.c).
 set(ELASTICA_CLI_LIB_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/clierr.c
   ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/meshio.c
   ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/meshgen.c
   ${CMAKE_CURRENT_SOURCE_DIR}/source/cli/select.c

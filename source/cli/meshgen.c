@@ -3,6 +3,8 @@
  */
 #include "meshgen.h"
 
+#include "clierr.h"
+
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -13,23 +15,6 @@
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
-
-static int gen_err(char *err, size_t errlen, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-
-static int gen_err(char *err, size_t errlen, const char *fmt, ...)
-{
-  if (err && errlen) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, errlen, fmt, ap);
-    va_end(ap);
-  }
-  return -1;
-}
 
 /* Takes ownership of co and tris: makes them the mesh (polygons = triangles). */
 static int adopt(CliMesh *mesh, int nv, double *co, int nt, int *tris, char *err,
@@ -45,7 +30,7 @@ static int adopt(CliMesh *mesh, int nv, double *co, int nt, int *tris, char *err
     free(fstart);
     free(fverts);
     free(tface);
-    return gen_err(err, errlen, "out of memory generating a mesh of %d vertices", nv);
+    return cli_err(err, errlen, "out of memory generating a mesh of %d vertices", nv);
   }
   memcpy(fverts, tris, sizeof(int) * 3 * (size_t)nt);
   for (int t = 0; t <= nt; t++) fstart[t] = 3 * t;
@@ -107,22 +92,22 @@ int cli_gen_bar(CliMesh *mesh, int nx, int ny, int nz, double sx, double sy, dou
 {
   cli_mesh_init(mesh);
   if (nx < 1 || ny < 1 || nz < 1)
-    return gen_err(err, errlen, "bar needs at least one segment per axis (got %d x %d x %d)",
+    return cli_err(err, errlen, "bar needs at least one segment per axis (got %d x %d x %d)",
                    nx, ny, nz);
   if (!(sx > 0) || !(sy > 0) || !(sz > 0))
-    return gen_err(err, errlen, "bar sizes must be positive");
+    return cli_err(err, errlen, "bar sizes must be positive");
   BarIdx b = {nx, ny, nz, (long)(nx + 1) * (ny + 1), 2L * (nx + ny)};
   double nvd = 2.0 * ((double)nx * ny + (double)ny * nz + (double)nz * nx) + 2.0;
   double ntd = 4.0 * ((double)nx * ny + (double)ny * nz + (double)nz * nx);
   if (nvd > INT_MAX / 3 || ntd > INT_MAX / 3)
-    return gen_err(err, errlen, "bar of %d x %d x %d segments is too large", nx, ny, nz);
+    return cli_err(err, errlen, "bar of %d x %d x %d segments is too large", nx, ny, nz);
   int nv = (int)nvd, ntmax = (int)ntd;
   double *co = malloc(sizeof(double) * 3 * (size_t)nv);
   int *tris = malloc(sizeof(int) * 3 * (size_t)ntmax);
   if (!co || !tris) {
     free(co);
     free(tris);
-    return gen_err(err, errlen, "out of memory for a bar of %d vertices", nv);
+    return cli_err(err, errlen, "out of memory for a bar of %d vertices", nv);
   }
   /* Positions: visit every surface lattice point once. */
   for (int k = 0; k <= nz; k++) {
@@ -180,7 +165,7 @@ static long bar_count(int n, int *r_nz)
 
 int cli_gen_bar_verts(CliMesh *mesh, long target, char *err, size_t errlen)
 {
-  if (target < 8) return gen_err(err, errlen, "a bar needs at least 8 vertices");
+  if (target < 8) return cli_err(err, errlen, "a bar needs at least 8 vertices");
   int best = 1, nz;
   long best_d = labs(bar_count(1, &nz) - target);
   for (int n = 2; n < 100000; n++) {
@@ -203,17 +188,17 @@ int cli_gen_plane(CliMesh *mesh, int nxv, int nyv, double bump_height, char *err
 {
   cli_mesh_init(mesh);
   if (nxv < 2 || nyv < 2)
-    return gen_err(err, errlen, "plane needs at least 2 x 2 vertices (got %d x %d)", nxv, nyv);
+    return cli_err(err, errlen, "plane needs at least 2 x 2 vertices (got %d x %d)", nxv, nyv);
   if ((double)nxv * nyv > INT_MAX / 6)
-    return gen_err(err, errlen, "plane of %d x %d vertices is too large", nxv, nyv);
-  if (!isfinite(bump_height)) return gen_err(err, errlen, "bump height must be finite");
+    return cli_err(err, errlen, "plane of %d x %d vertices is too large", nxv, nyv);
+  if (!isfinite(bump_height)) return cli_err(err, errlen, "bump height must be finite");
   int nv = nxv * nyv, nt = 0;
   double *co = malloc(sizeof(double) * 3 * (size_t)nv);
   int *tris = malloc(sizeof(int) * 6 * (size_t)(nxv - 1) * (size_t)(nyv - 1));
   if (!co || !tris) {
     free(co);
     free(tris);
-    return gen_err(err, errlen, "out of memory for a plane of %d vertices", nv);
+    return cli_err(err, errlen, "out of memory for a plane of %d vertices", nv);
   }
   static const double bumps[5][2] = {
       {0.0, 0.0}, {-0.45, -0.45}, {0.45, -0.45}, {-0.45, 0.45}, {0.45, 0.45}};
@@ -252,16 +237,16 @@ int cli_gen_seed_plane(CliMesh *mesh, char *err, size_t errlen)
 int cli_gen_torus(CliMesh *mesh, int nu, int nv, double R, double r, char *err, size_t errlen)
 {
   cli_mesh_init(mesh);
-  if (nu < 3 || nv < 3) return gen_err(err, errlen, "torus needs at least 3 x 3 vertices");
-  if ((double)nu * nv > INT_MAX / 6) return gen_err(err, errlen, "torus too large");
-  if (!(R > r) || !(r > 0)) return gen_err(err, errlen, "torus needs R > r > 0");
+  if (nu < 3 || nv < 3) return cli_err(err, errlen, "torus needs at least 3 x 3 vertices");
+  if ((double)nu * nv > INT_MAX / 6) return cli_err(err, errlen, "torus too large");
+  if (!(R > r) || !(r > 0)) return cli_err(err, errlen, "torus needs R > r > 0");
   int n = nu * nv, nt = 0;
   double *co = malloc(sizeof(double) * 3 * (size_t)n);
   int *tris = malloc(sizeof(int) * 6 * (size_t)n);
   if (!co || !tris) {
     free(co);
     free(tris);
-    return gen_err(err, errlen, "out of memory for a torus");
+    return cli_err(err, errlen, "out of memory for a torus");
   }
   for (int i = 0; i < nu; i++)
     for (int j = 0; j < nv; j++) {
@@ -288,7 +273,7 @@ int cli_gen_icosphere(CliMesh *mesh, int levels, char *err, size_t errlen)
 {
   cli_mesh_init(mesh);
   if (levels < 0 || levels > 10)
-    return gen_err(err, errlen, "icosphere levels must be in 0..10 (got %d)", levels);
+    return cli_err(err, errlen, "icosphere levels must be in 0..10 (got %d)", levels);
   const double t = (1.0 + sqrt(5.0)) / 2.0;
   double v[12][3] = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
                      {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
@@ -302,7 +287,7 @@ int cli_gen_icosphere(CliMesh *mesh, int levels, char *err, size_t errlen)
   if (!co || !tris) {
     free(co);
     free(tris);
-    return gen_err(err, errlen, "out of memory");
+    return cli_err(err, errlen, "out of memory");
   }
   for (int i = 0; i < 12; i++) {
     double l = sqrt(v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
@@ -341,14 +326,14 @@ int cli_mesh_subdivide(CliMesh *mesh, int levels, char *err, size_t errlen)
   for (int l = 0; l < levels; l++) {
     int nv = mesh->num_verts, nt = mesh->num_tris;
     if ((double)nt * 4 > INT_MAX / 3 || (double)nv + 3.0 * nt > INT_MAX / 3)
-      return gen_err(err, errlen, "subdivided mesh would be too large");
+      return cli_err(err, errlen, "subdivided mesh would be too large");
     size_t ne = 3 * (size_t)nt;
     EdgeKey *keys = malloc(sizeof(EdgeKey) * (ne ? ne : 1));
     int *mid = malloc(sizeof(int) * (ne ? ne : 1));
     if (!keys || !mid) {
       free(keys);
       free(mid);
-      return gen_err(err, errlen, "out of memory subdividing %d triangles", nt);
+      return cli_err(err, errlen, "out of memory subdividing %d triangles", nt);
     }
     for (size_t c = 0; c < ne; c++) {
       unsigned a = (unsigned)mesh->tris[c];
@@ -370,7 +355,7 @@ int cli_mesh_subdivide(CliMesh *mesh, int levels, char *err, size_t errlen)
       free(mid);
       free(co);
       free(tris);
-      return gen_err(err, errlen, "out of memory subdividing %d triangles", nt);
+      return cli_err(err, errlen, "out of memory subdividing %d triangles", nt);
     }
     memcpy(co, mesh->co, sizeof(double) * 3 * (size_t)nv);
     for (size_t c = 0; c < ne; c++) {

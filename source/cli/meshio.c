@@ -4,6 +4,8 @@
  */
 #include "meshio.h"
 
+#include "clierr.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <limits.h>
@@ -16,23 +18,6 @@
 
 /* ------------------------------------------------------------------------------------ */
 /* Small helpers                                                                         */
-
-static int set_err(char *err, size_t errlen, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-
-static int set_err(char *err, size_t errlen, const char *fmt, ...)
-{
-  if (err && errlen) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, errlen, fmt, ap);
-    va_end(ap);
-  }
-  return -1;
-}
 
 typedef struct Buf {
   void *data;
@@ -106,7 +91,7 @@ static char *slurp(const char *path, size_t *r_len, char *err, size_t errlen)
 {
   FILE *f = fopen(path, "rb");
   if (!f) {
-    set_err(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+    cli_err(err, errlen, "%s: cannot open: %s", path, strerror(errno));
     return NULL;
   }
   Buf b;
@@ -117,7 +102,7 @@ static char *slurp(const char *path, size_t *r_len, char *err, size_t errlen)
     if (buf_reserve(&b, b.len + n + 1)) {
       fclose(f);
       buf_free(&b);
-      set_err(err, errlen, "%s: out of memory reading the file", path);
+      cli_err(err, errlen, "%s: out of memory reading the file", path);
       return NULL;
     }
     memcpy((char *)b.data + b.len, chunk, n);
@@ -127,12 +112,12 @@ static char *slurp(const char *path, size_t *r_len, char *err, size_t errlen)
   fclose(f);
   if (bad) {
     buf_free(&b);
-    set_err(err, errlen, "%s: read error", path);
+    cli_err(err, errlen, "%s: read error", path);
     return NULL;
   }
   if (buf_reserve(&b, b.len + 1)) {
     buf_free(&b);
-    set_err(err, errlen, "%s: out of memory reading the file", path);
+    cli_err(err, errlen, "%s: out of memory reading the file", path);
     return NULL;
   }
   ((char *)b.data)[b.len] = '\0';
@@ -388,11 +373,11 @@ int cli_mesh_triangulate(CliMesh *mesh, char *err, size_t errlen)
     int n = mesh->face_start[f + 1] - mesh->face_start[f];
     if (n >= 3) total += n - 2;
   }
-  if (total > INT_MAX / 3) return set_err(err, errlen, "too many triangles (%lld)", total);
+  if (total > INT_MAX / 3) return cli_err(err, errlen, "too many triangles (%lld)", total);
   mesh->tris = malloc(sizeof(int) * 3 * (size_t)(total ? total : 1));
   mesh->tri_face = malloc(sizeof(int) * (size_t)(total ? total : 1));
   if (!mesh->tris || !mesh->tri_face)
-    return set_err(err, errlen, "out of memory for %lld triangles", total);
+    return cli_err(err, errlen, "out of memory for %lld triangles", total);
   int t = 0;
   for (int f = 0; f < mesh->num_faces; f++) {
     int s = mesh->face_start[f];
@@ -421,7 +406,7 @@ int cli_mesh_from_tris(CliMesh *mesh, int num_verts, const double *co, int num_t
   mesh->tri_face = malloc(sizeof(int) * (nt ? nt : 1));
   if (!mesh->co || !mesh->face_start || !mesh->face_verts || !mesh->tris || !mesh->tri_face) {
     cli_mesh_free(mesh);
-    return set_err(err, errlen, "out of memory for a mesh of %d vertices", num_verts);
+    return cli_err(err, errlen, "out of memory for a mesh of %d vertices", num_verts);
   }
   memcpy(mesh->co, co, sizeof(double) * 3 * nv);
   memcpy(mesh->face_verts, tris, sizeof(int) * 3 * nt);
@@ -469,7 +454,7 @@ static int build_finish(Build *b, const char *path, CliMesh *mesh, char *err, si
   cli_mesh_init(mesh);
   if (b->co.len / 3 > (size_t)INT_MAX || b->fverts.len > (size_t)INT_MAX / 2) {
     build_free(b);
-    return set_err(err, errlen, "%s: mesh too large", path);
+    return cli_err(err, errlen, "%s: mesh too large", path);
   }
   if (b->fstart.len == 0 && buf_push_int(&b->fstart, 0)) goto oom;
   mesh->num_verts = (int)(b->co.len / 3);
@@ -501,7 +486,7 @@ oom:
   build_free(b);
 oom2:
   cli_mesh_free(mesh);
-  return set_err(err, errlen, "%s: out of memory", path);
+  return cli_err(err, errlen, "%s: out of memory", path);
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -535,12 +520,12 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
       double xyz[3];
       for (int k = 0; k < 3; k++) {
         if (parse_double(&s, &xyz[k])) {
-          set_err(err, errlen, "%s:%d: vertex needs three numbers (\"v x y z\")", path,
+          cli_err(err, errlen, "%s:%d: vertex needs three numbers (\"v x y z\")", path,
                   lineno);
           goto fail;
         }
         if (!isfinite(xyz[k])) {
-          set_err(err, errlen, "%s:%d: non-finite vertex coordinate", path, lineno);
+          cli_err(err, errlen, "%s:%d: non-finite vertex coordinate", path, lineno);
           goto fail;
         }
       }
@@ -548,7 +533,7 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
       double extra;
       while (*skip_ws(s)) {
         if (parse_double(&s, &extra)) {
-          set_err(err, errlen, "%s:%d: unexpected text after vertex coordinates", path,
+          cli_err(err, errlen, "%s:%d: unexpected text after vertex coordinates", path,
                   lineno);
           goto fail;
         }
@@ -562,14 +547,14 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
       while (*skip_ws(s)) {
         double val;
         if (parse_double(&s, &val)) {
-          set_err(err, errlen, "%s:%d: malformed texture coordinate", path, lineno);
+          cli_err(err, errlen, "%s:%d: malformed texture coordinate", path, lineno);
           goto fail;
         }
         if (k < 3) uvw[k] = val;
         k++;
       }
       if (k < 1 || k > 3) {
-        set_err(err, errlen, "%s:%d: texture coordinate needs 1 to 3 numbers", path, lineno);
+        cli_err(err, errlen, "%s:%d: texture coordinate needs 1 to 3 numbers", path, lineno);
         goto fail;
       }
       if (k > b.uv_dim) b.uv_dim = k;
@@ -594,7 +579,7 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
         long vi, ti = 0, ni = 0;
         int has_t = 0;
         if (parse_long(tok, vend, &vi) || vi == 0) {
-          set_err(err, errlen, "%s:%d: bad face corner \"%.*s\" (expected v, v/vt, v/vt/vn "
+          cli_err(err, errlen, "%s:%d: bad face corner \"%.*s\" (expected v, v/vt, v/vt/vn "
                   "or v//vn with non-zero indices)", path, lineno, (int)(tend - tok), tok);
           goto fail;
         }
@@ -604,7 +589,7 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
           char *tstop = sl2 ? sl2 : tend;
           if (tstop > tstart) {
             if (parse_long(tstart, tstop, &ti) || ti == 0) {
-              set_err(err, errlen, "%s:%d: bad texture index in face corner \"%.*s\"", path,
+              cli_err(err, errlen, "%s:%d: bad texture index in face corner \"%.*s\"", path,
                       lineno, (int)(tend - tok), tok);
               goto fail;
             }
@@ -613,13 +598,13 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
           if (sl2) {
             char *nstart = sl2 + 1;
             if (parse_long(nstart, tend, &ni) || ni == 0) {
-              set_err(err, errlen, "%s:%d: bad normal index in face corner \"%.*s\"", path,
+              cli_err(err, errlen, "%s:%d: bad normal index in face corner \"%.*s\"", path,
                       lineno, (int)(tend - tok), tok);
               goto fail;
             }
           }
           else if (!has_t) {
-            set_err(err, errlen, "%s:%d: bad face corner \"%.*s\"", path, lineno,
+            cli_err(err, errlen, "%s:%d: bad face corner \"%.*s\"", path, lineno,
                     (int)(tend - tok), tok);
             goto fail;
           }
@@ -629,7 +614,7 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
         if (vi < 0) {
           v0 = nv_now + vi;
           if (v0 < 0) {
-            set_err(err, errlen, "%s:%d: relative vertex index %ld refers before the first "
+            cli_err(err, errlen, "%s:%d: relative vertex index %ld refers before the first "
                     "vertex (%d defined so far)", path, lineno, vi, nv_now);
             goto fail;
           }
@@ -646,7 +631,7 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
           if (ti < 0) {
             t0 = nt_now + ti;
             if (t0 < 0) {
-              set_err(err, errlen, "%s:%d: relative texture index %ld refers before the "
+              cli_err(err, errlen, "%s:%d: relative texture index %ld refers before the "
                       "first vt", path, lineno, ti);
               goto fail;
             }
@@ -661,7 +646,7 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
         }
         if (ni < 0) {
           if (num_vn + ni < 0) {
-            set_err(err, errlen, "%s:%d: relative normal index %ld refers before the first "
+            cli_err(err, errlen, "%s:%d: relative normal index %ld refers before the first "
                     "vn", path, lineno, ni);
             goto fail;
           }
@@ -671,13 +656,13 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
           max_vn_line = lineno;
         }
         if (v0 > INT_MAX || t0 > INT_MAX) {
-          set_err(err, errlen, "%s:%d: index too large", path, lineno);
+          cli_err(err, errlen, "%s:%d: index too large", path, lineno);
           goto fail;
         }
         if (buf_push_int(&corner_v, (int)v0) || buf_push_int(&corner_t, (int)t0)) goto oom;
       }
       if (corner_v.len < 3) {
-        set_err(err, errlen, "%s:%d: face has %zu corner(s); at least 3 are needed", path,
+        cli_err(err, errlen, "%s:%d: face has %zu corner(s); at least 3 are needed", path,
                 lineno, corner_v.len);
         goto fail;
       }
@@ -690,7 +675,7 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
       }
       if (all_t) b.any_uv = 1;
       if (b.fverts.len > (size_t)INT_MAX / 2) {
-        set_err(err, errlen, "%s:%d: too many face corners", path, lineno);
+        cli_err(err, errlen, "%s:%d: too many face corners", path, lineno);
         goto fail;
       }
       if (buf_push_int(&b.fstart, (int)b.fverts.len)) goto oom;
@@ -701,17 +686,17 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
   }
   long nv = (long)(b.co.len / 3);
   if (max_v > nv) {
-    set_err(err, errlen, "%s:%d: face vertex index %ld out of range (the file has %ld "
+    cli_err(err, errlen, "%s:%d: face vertex index %ld out of range (the file has %ld "
             "vertices)", path, max_v_line, max_v, nv);
     goto fail;
   }
   if (max_vt > (long)(b.uvs.len / 3)) {
-    set_err(err, errlen, "%s:%d: face texture index %ld out of range (the file has %ld vt)",
+    cli_err(err, errlen, "%s:%d: face texture index %ld out of range (the file has %ld vt)",
             path, max_vt_line, max_vt, (long)(b.uvs.len / 3));
     goto fail;
   }
   if (max_vn > num_vn) {
-    set_err(err, errlen, "%s:%d: face normal index %ld out of range (the file has %ld vn)",
+    cli_err(err, errlen, "%s:%d: face normal index %ld out of range (the file has %ld vn)",
             path, max_vn_line, max_vn, num_vn);
     goto fail;
   }
@@ -720,7 +705,7 @@ static int read_obj(const char *path, char *text, size_t len, CliMesh *mesh, cha
   /* The fstart buffer already holds the leading 0. */
   return build_finish(&b, path, mesh, err, errlen);
 oom:
-  set_err(err, errlen, "%s:%d: out of memory", path, lineno);
+  cli_err(err, errlen, "%s:%d: out of memory", path, lineno);
 fail:
   buf_free(&corner_v);
   buf_free(&corner_t);
@@ -810,7 +795,7 @@ static int read_off(const char *path, char *text, size_t len, CliMesh *mesh, cha
       }
     }
     if (!ok) {
-      set_err(err, errlen, "%s:%d: not an OFF file (first word must be OFF)", path,
+      cli_err(err, errlen, "%s:%d: not an OFF file (first word must be OFF)", path,
               s ? lineno : 1);
       goto fail;
     }
@@ -821,14 +806,14 @@ static int read_off(const char *path, char *text, size_t len, CliMesh *mesh, cha
   if (!*s) {
     s = next_data_line(&it, &lineno);
     if (!s) {
-      set_err(err, errlen, "%s:%d: missing \"vertices faces edges\" counts", path, lineno);
+      cli_err(err, errlen, "%s:%d: missing \"vertices faces edges\" counts", path, lineno);
       goto fail;
     }
   }
   long nv, nf, ne = 0;
   if (parse_count(&s, &nv) || parse_count(&s, &nf) || nv < 0 || nf < 0 ||
       nv > INT_MAX / 3 || nf > INT_MAX / 3) {
-    set_err(err, errlen, "%s:%d: bad counts line (expected \"vertices faces edges\")", path,
+    cli_err(err, errlen, "%s:%d: bad counts line (expected \"vertices faces edges\")", path,
             lineno);
     goto fail;
   }
@@ -837,13 +822,13 @@ static int read_off(const char *path, char *text, size_t len, CliMesh *mesh, cha
   for (long i = 0; i < nv; i++) {
     s = next_data_line(&it, &lineno);
     if (!s) {
-      set_err(err, errlen, "%s:%d: file ends after %ld of %ld vertices", path, lineno, i, nv);
+      cli_err(err, errlen, "%s:%d: file ends after %ld of %ld vertices", path, lineno, i, nv);
       goto fail;
     }
     for (int k = 0; k < 3; k++) {
       double v;
       if (parse_double(&s, &v) || !isfinite(v)) {
-        set_err(err, errlen, "%s:%d: vertex %ld needs three finite numbers", path, lineno, i);
+        cli_err(err, errlen, "%s:%d: vertex %ld needs three finite numbers", path, lineno, i);
         goto fail;
       }
       if (buf_push(&b.co, &v)) goto oom;
@@ -853,29 +838,29 @@ static int read_off(const char *path, char *text, size_t len, CliMesh *mesh, cha
   for (long f = 0; f < nf; f++) {
     s = next_data_line(&it, &lineno);
     if (!s) {
-      set_err(err, errlen, "%s:%d: file ends after %ld of %ld faces", path, lineno, f, nf);
+      cli_err(err, errlen, "%s:%d: file ends after %ld of %ld faces", path, lineno, f, nf);
       goto fail;
     }
     long n;
     if (parse_count(&s, &n) || n < 3) {
-      set_err(err, errlen, "%s:%d: face needs a corner count >= 3 first", path, lineno);
+      cli_err(err, errlen, "%s:%d: face needs a corner count >= 3 first", path, lineno);
       goto fail;
     }
     for (long k = 0; k < n; k++) {
       long vi;
       if (parse_count(&s, &vi)) {
-        set_err(err, errlen, "%s:%d: face has fewer than its %ld indices", path, lineno, n);
+        cli_err(err, errlen, "%s:%d: face has fewer than its %ld indices", path, lineno, n);
         goto fail;
       }
       if (vi < 0 || vi >= nv) {
-        set_err(err, errlen, "%s:%d: face index %ld out of range (0..%ld)", path, lineno, vi,
+        cli_err(err, errlen, "%s:%d: face index %ld out of range (0..%ld)", path, lineno, vi,
                 nv - 1);
         goto fail;
       }
       if (buf_push_int(&b.fverts, (int)vi) || buf_push_int(&b.fuvs, -1)) goto oom;
     }
     if (b.fverts.len > (size_t)INT_MAX / 2) {
-      set_err(err, errlen, "%s:%d: too many face corners", path, lineno);
+      cli_err(err, errlen, "%s:%d: too many face corners", path, lineno);
       goto fail;
     }
     if (buf_push_int(&b.fstart, (int)b.fverts.len)) goto oom;
@@ -883,7 +868,7 @@ static int read_off(const char *path, char *text, size_t len, CliMesh *mesh, cha
   }
   return build_finish(&b, path, mesh, err, errlen);
 oom:
-  set_err(err, errlen, "%s:%d: out of memory", path, lineno);
+  cli_err(err, errlen, "%s:%d: out of memory", path, lineno);
 fail:
   build_free(&b);
   return -1;
@@ -926,7 +911,7 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
   PlyElement el[16];
   int num_el = 0;
   if (!line || strcmp(skip_ws(line), "ply") != 0) {
-    set_err(err, errlen, "%s:1: not a PLY file (first line must be \"ply\")", path);
+    cli_err(err, errlen, "%s:1: not a PLY file (first line must be \"ply\")", path);
     goto fail;
   }
   int ended = 0, have_format = 0;
@@ -941,7 +926,7 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
     if (!strcmp(w1, "comment") || !strcmp(w1, "obj_info")) continue;
     if (!strcmp(w1, "format")) {
       if (nw < 2 || strcmp(w2, "ascii") != 0) {
-        set_err(err, errlen, "%s:%d: only ASCII PLY is supported (this file is \"%s\")", path,
+        cli_err(err, errlen, "%s:%d: only ASCII PLY is supported (this file is \"%s\")", path,
                 lineno, w2);
         goto fail;
       }
@@ -949,13 +934,13 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
     }
     else if (!strcmp(w1, "element")) {
       if (num_el == 16) {
-        set_err(err, errlen, "%s:%d: too many elements", path, lineno);
+        cli_err(err, errlen, "%s:%d: too many elements", path, lineno);
         goto fail;
       }
       char *e;
       long cnt = nw >= 3 ? strtol(w3, &e, 10) : -1;
       if (nw < 3 || *e || cnt < 0 || cnt > INT_MAX / 3) {
-        set_err(err, errlen, "%s:%d: bad element line", path, lineno);
+        cli_err(err, errlen, "%s:%d: bad element line", path, lineno);
         goto fail;
       }
       PlyElement *pe = &el[num_el++];
@@ -965,17 +950,17 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
     }
     else if (!strcmp(w1, "property")) {
       if (!num_el) {
-        set_err(err, errlen, "%s:%d: property before any element", path, lineno);
+        cli_err(err, errlen, "%s:%d: property before any element", path, lineno);
         goto fail;
       }
       PlyElement *pe = &el[num_el - 1];
       if (pe->num_props == PLY_MAX_PROPS) {
-        set_err(err, errlen, "%s:%d: too many properties", path, lineno);
+        cli_err(err, errlen, "%s:%d: too many properties", path, lineno);
         goto fail;
       }
       int isl = !strcmp(w2, "list");
       if ((isl && nw < 5) || (!isl && nw < 3)) {
-        set_err(err, errlen, "%s:%d: bad property line", path, lineno);
+        cli_err(err, errlen, "%s:%d: bad property line", path, lineno);
         goto fail;
       }
       pe->is_list[pe->num_props] = isl;
@@ -983,12 +968,12 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
       pe->num_props++;
     }
     else {
-      set_err(err, errlen, "%s:%d: unknown header line \"%s\"", path, lineno, w1);
+      cli_err(err, errlen, "%s:%d: unknown header line \"%s\"", path, lineno, w1);
       goto fail;
     }
   }
   if (!ended || !have_format) {
-    set_err(err, errlen, "%s:%d: header without %s", path, lineno,
+    cli_err(err, errlen, "%s:%d: header without %s", path, lineno,
             ended ? "\"format ascii 1.0\"" : "end_header");
     goto fail;
   }
@@ -996,7 +981,7 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
   for (int e = 0; e < num_el; e++)
     if (!strcmp(el[e].name, "vertex")) nv = el[e].count;
   if (nv < 0) {
-    set_err(err, errlen, "%s: no vertex element", path);
+    cli_err(err, errlen, "%s: no vertex element", path);
     goto fail;
   }
   if (buf_push_int(&b.fstart, 0)) goto oom;
@@ -1013,17 +998,17 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
         pf = k;
     }
     if (is_vertex && (px < 0 || py < 0 || pz < 0)) {
-      set_err(err, errlen, "%s: vertex element lacks x, y or z", path);
+      cli_err(err, errlen, "%s: vertex element lacks x, y or z", path);
       goto fail;
     }
     if (is_face && pf < 0) {
-      set_err(err, errlen, "%s: face element lacks a vertex_indices list", path);
+      cli_err(err, errlen, "%s: face element lacks a vertex_indices list", path);
       goto fail;
     }
     for (long i = 0; i < pe->count; i++) {
       char *s = next_line(&it, &lineno, 0);
       if (!s) {
-        set_err(err, errlen, "%s:%d: file ends inside element \"%s\" (%ld of %ld)", path,
+        cli_err(err, errlen, "%s:%d: file ends inside element \"%s\" (%ld of %ld)", path,
                 lineno, pe->name, i, pe->count);
         goto fail;
       }
@@ -1032,23 +1017,23 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
         if (pe->is_list[k]) {
           long n;
           if (parse_count(&s, &n) || n < 0) {
-            set_err(err, errlen, "%s:%d: bad list count", path, lineno);
+            cli_err(err, errlen, "%s:%d: bad list count", path, lineno);
             goto fail;
           }
           if (k == pf && is_face && n < 3) {
-            set_err(err, errlen, "%s:%d: face has %ld corner(s); at least 3 are needed", path,
+            cli_err(err, errlen, "%s:%d: face has %ld corner(s); at least 3 are needed", path,
                     lineno, n);
             goto fail;
           }
           for (long j = 0; j < n; j++) {
             double v;
             if (parse_double(&s, &v)) {
-              set_err(err, errlen, "%s:%d: list shorter than its count %ld", path, lineno, n);
+              cli_err(err, errlen, "%s:%d: list shorter than its count %ld", path, lineno, n);
               goto fail;
             }
             if (k == pf && is_face) {
               if (v != floor(v) || v < 0 || v >= (double)nv) {
-                set_err(err, errlen, "%s:%d: face index %g out of range (0..%ld)", path, lineno,
+                cli_err(err, errlen, "%s:%d: face index %g out of range (0..%ld)", path, lineno,
                         v, nv - 1);
                 goto fail;
               }
@@ -1059,7 +1044,7 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
         else {
           double v;
           if (parse_double(&s, &v)) {
-            set_err(err, errlen, "%s:%d: expected a number for property \"%s\"", path, lineno,
+            cli_err(err, errlen, "%s:%d: expected a number for property \"%s\"", path, lineno,
                     pe->prop[k]);
             goto fail;
           }
@@ -1071,7 +1056,7 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
       if (is_vertex) {
         for (int k = 0; k < 3; k++) {
           if (!isfinite(xyz[k])) {
-            set_err(err, errlen, "%s:%d: non-finite vertex coordinate", path, lineno);
+            cli_err(err, errlen, "%s:%d: non-finite vertex coordinate", path, lineno);
             goto fail;
           }
           if (buf_push(&b.co, &xyz[k])) goto oom;
@@ -1079,7 +1064,7 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
       }
       if (is_face) {
         if (b.fverts.len > (size_t)INT_MAX / 2) {
-          set_err(err, errlen, "%s:%d: too many face corners", path, lineno);
+          cli_err(err, errlen, "%s:%d: too many face corners", path, lineno);
           goto fail;
         }
         if (buf_push_int(&b.fstart, (int)b.fverts.len)) goto oom;
@@ -1088,7 +1073,7 @@ static int read_ply(const char *path, char *text, size_t len, CliMesh *mesh, cha
   }
   return build_finish(&b, path, mesh, err, errlen);
 oom:
-  set_err(err, errlen, "%s:%d: out of memory", path, lineno);
+  cli_err(err, errlen, "%s:%d: out of memory", path, lineno);
 fail:
   build_free(&b);
   return -1;
@@ -1163,9 +1148,9 @@ int cli_mesh_write_ex(const char *path, const CliMesh *mesh, const double *co,
   if (!co) co = mesh->co;
   CliMeshFormat fmt = cli_mesh_format_from_path(path);
   if (fmt == CLI_FMT_UNKNOWN)
-    return set_err(err, errlen, "%s: unknown output format (use .obj, .off or .ply)", path);
+    return cli_err(err, errlen, "%s: unknown output format (use .obj, .off or .ply)", path);
   FILE *f = fopen(path, "w");
-  if (!f) return set_err(err, errlen, "%s: cannot write: %s", path, strerror(errno));
+  if (!f) return cli_err(err, errlen, "%s: cannot write: %s", path, strerror(errno));
   /* A large buffer: writing millions of lines is dominated by stdio calls otherwise. */
   char *iobuf = malloc(1 << 20);
   if (iobuf) setvbuf(f, iobuf, _IOFBF, 1 << 20);
@@ -1177,7 +1162,7 @@ int cli_mesh_write_ex(const char *path, const CliMesh *mesh, const double *co,
   int bad = ferror(f);
   if (fclose(f) != 0) bad = 1;
   free(iobuf);
-  if (bad) return set_err(err, errlen, "%s: write error: %s", path, strerror(errno));
+  if (bad) return cli_err(err, errlen, "%s: write error: %s", path, strerror(errno));
   return 0;
 }
 

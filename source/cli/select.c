@@ -3,6 +3,8 @@
  */
 #include "select.h"
 
+#include "clierr.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <limits.h>
@@ -12,23 +14,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int sel_err(char *err, size_t errlen, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-
-static int sel_err(char *err, size_t errlen, const char *fmt, ...)
-{
-  if (err && errlen) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, errlen, fmt, ap);
-    va_end(ap);
-  }
-  return -1;
-}
-
 int cli_slab_parse(const char *expr, CliSlab *r_slab, char *err, size_t errlen)
 {
   memset(r_slab, 0, sizeof(*r_slab));
@@ -36,14 +21,14 @@ int cli_slab_parse(const char *expr, CliSlab *r_slab, char *err, size_t errlen)
   for (;;) {
     while (isspace((unsigned char)*s)) s++;
     if (r_slab->num_conds == CLI_SLAB_MAX_CONDS)
-      return sel_err(err, errlen, "slab '%s': at most %d conditions", expr, CLI_SLAB_MAX_CONDS);
+      return cli_err(err, errlen, "slab '%s': at most %d conditions", expr, CLI_SLAB_MAX_CONDS);
     int axis;
     switch (tolower((unsigned char)*s)) {
       case 'x': axis = 0; break;
       case 'y': axis = 1; break;
       case 'z': axis = 2; break;
       default:
-        return sel_err(err, errlen,
+        return cli_err(err, errlen,
                        "slab '%s': expected an axis x, y or z at \"%s\" (form: 'x<-0.45', "
                        "'z>=2.0', 'x>0&x<1')", expr, s);
     }
@@ -55,13 +40,13 @@ int cli_slab_parse(const char *expr, CliSlab *r_slab, char *err, size_t errlen)
     else if (s[0] == '<') op = 0, s += 1;
     else if (s[0] == '>') op = 2, s += 1;
     else
-      return sel_err(err, errlen, "slab '%s': expected one of < <= > >= after the axis",
+      return cli_err(err, errlen, "slab '%s': expected one of < <= > >= after the axis",
                      expr);
     char *end;
     errno = 0;
     double v = strtod(s, &end);
     if (end == s || !isfinite(v))
-      return sel_err(err, errlen, "slab '%s': expected a finite number after the operator",
+      return cli_err(err, errlen, "slab '%s': expected a finite number after the operator",
                      expr);
     int k = r_slab->num_conds++;
     r_slab->axis[k] = axis;
@@ -75,7 +60,7 @@ int cli_slab_parse(const char *expr, CliSlab *r_slab, char *err, size_t errlen)
       if (*s == '&') s++; /* accept "&&" */
       continue;
     }
-    return sel_err(err, errlen, "slab '%s': unexpected \"%s\"", expr, s);
+    return cli_err(err, errlen, "slab '%s': unexpected \"%s\"", expr, s);
   }
   return 0;
 }
@@ -117,7 +102,7 @@ typedef int (*TokenFn)(const char *tok, int lineno, void *ctx);
 static int for_each_token(const char *path, TokenFn fn, void *ctx, char *err, size_t errlen)
 {
   FILE *f = fopen(path, "r");
-  if (!f) return sel_err(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+  if (!f) return cli_err(err, errlen, "%s: cannot open: %s", path, strerror(errno));
   char tok[128];
   size_t tl = 0;
   int lineno = 1, in_comment = 0, c, rc = 0, tok_line = 1;
@@ -145,14 +130,14 @@ static int for_each_token(const char *path, TokenFn fn, void *ctx, char *err, si
     if (tl == 0) tok_line = lineno;
     if (tl + 1 >= sizeof(tok)) {
       fclose(f);
-      return sel_err(err, errlen, "%s:%d: word too long", path, lineno);
+      return cli_err(err, errlen, "%s:%d: word too long", path, lineno);
     }
     tok[tl++] = (char)c;
   }
   int bad = ferror(f);
   fclose(f);
   if (rc) return -1;
-  if (bad) return sel_err(err, errlen, "%s: read error", path);
+  if (bad) return cli_err(err, errlen, "%s: read error", path);
   return 0;
 }
 
@@ -181,10 +166,10 @@ static int index_token(const char *tok, int lineno, void *vctx)
   IndexCtx *c = vctx;
   long v;
   if (parse_index(tok, &v))
-    return sel_err(c->err, c->errlen, "%s:%d: \"%s\" is not a vertex index (0-based integer)",
+    return cli_err(c->err, c->errlen, "%s:%d: \"%s\" is not a vertex index (0-based integer)",
                    c->path, lineno, tok);
   if (v < 0 || v >= c->num_verts)
-    return sel_err(c->err, c->errlen, "%s:%d: vertex index %ld out of range (mesh has %d "
+    return cli_err(c->err, c->errlen, "%s:%d: vertex index %ld out of range (mesh has %d "
                    "vertices: 0..%d)", c->path, lineno, v, c->num_verts, c->num_verts - 1);
   if (!c->seen[v]) {
     c->seen[v] = 1;
@@ -199,7 +184,7 @@ int cli_select_index_file(const char *path, int num_verts, unsigned char *mark, 
 {
   IndexCtx c = {path, num_verts, mark, calloc((size_t)(num_verts ? num_verts : 1), 1), 0, err,
                 errlen};
-  if (!c.seen) return sel_err(err, errlen, "out of memory");
+  if (!c.seen) return cli_err(err, errlen, "out of memory");
   int rc = for_each_token(path, index_token, &c, err, errlen);
   free(c.seen);
   return rc ? -1 : c.distinct;
@@ -222,10 +207,10 @@ static int weight_token(const char *tok, int lineno, void *vctx)
   if (!c->have_index) {
     long v;
     if (parse_index(tok, &v))
-      return sel_err(c->err, c->errlen, "%s:%d: \"%s\" is not a vertex index (expected "
+      return cli_err(c->err, c->errlen, "%s:%d: \"%s\" is not a vertex index (expected "
                      "\"INDEX WEIGHT\" pairs)", c->path, lineno, tok);
     if (v < 0 || v >= c->num_verts)
-      return sel_err(c->err, c->errlen, "%s:%d: vertex index %ld out of range (0..%d)",
+      return cli_err(c->err, c->errlen, "%s:%d: vertex index %ld out of range (0..%d)",
                      c->path, lineno, v, c->num_verts - 1);
     c->index = v;
     c->index_line = lineno;
@@ -235,7 +220,7 @@ static int weight_token(const char *tok, int lineno, void *vctx)
   char *end;
   double w = strtod(tok, &end);
   if (end == tok || *end || !isfinite(w) || w < 0.0 || w > 1.0)
-    return sel_err(c->err, c->errlen, "%s:%d: weight \"%s\" must be a number in [0, 1]",
+    return cli_err(c->err, c->errlen, "%s:%d: weight \"%s\" must be a number in [0, 1]",
                    c->path, lineno, tok);
   c->weights[c->index] = w;
   c->have_index = 0;
@@ -248,7 +233,7 @@ int cli_read_weights_file(const char *path, int num_verts, double *weights, char
   WeightCtx c = {path, num_verts, weights, 0, 0, 0, err, errlen};
   if (for_each_token(path, weight_token, &c, err, errlen)) return -1;
   if (c.have_index)
-    return sel_err(err, errlen, "%s:%d: index %ld has no weight", path, c.index_line, c.index);
+    return cli_err(err, errlen, "%s:%d: index %ld has no weight", path, c.index_line, c.index);
   return 0;
 }
 
@@ -256,7 +241,7 @@ int cli_write_index_file(const char *path, const unsigned char *mark, int num_ve
                          const char *comment, char *err, size_t errlen)
 {
   FILE *f = fopen(path, "w");
-  if (!f) return sel_err(err, errlen, "%s: cannot write: %s", path, strerror(errno));
+  if (!f) return cli_err(err, errlen, "%s: cannot write: %s", path, strerror(errno));
   if (comment) fprintf(f, "# %s\n", comment);
   int n = 0;
   for (int i = 0; i < num_verts; i++)
@@ -266,7 +251,7 @@ int cli_write_index_file(const char *path, const unsigned char *mark, int num_ve
     if (mark[i]) fprintf(f, "%d\n", i);
   int bad = ferror(f);
   if (fclose(f)) bad = 1;
-  return bad ? sel_err(err, errlen, "%s: write error", path) : 0;
+  return bad ? cli_err(err, errlen, "%s: write error", path) : 0;
 }
 
 int cli_roles_from_marks(int num_verts, const unsigned char *fixed, const unsigned char *handle,
@@ -275,7 +260,7 @@ int cli_roles_from_marks(int num_verts, const unsigned char *fixed, const unsign
   for (int i = 0; i < num_verts; i++) {
     int fx = fixed && fixed[i], hd = handle && handle[i];
     if (fx && hd)
-      return sel_err(err, errlen, "vertex %d is selected as both fixed and handle; make the "
+      return cli_err(err, errlen, "vertex %d is selected as both fixed and handle; make the "
                      "selections disjoint", i);
     roles[i] = (unsigned char)(hd ? 2 : fx ? 1 : 0);
   }

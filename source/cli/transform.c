@@ -3,6 +3,8 @@
  */
 #include "transform.h"
 
+#include "clierr.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -14,23 +16,6 @@
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
-
-static int tr_err(char *err, size_t errlen, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-
-static int tr_err(char *err, size_t errlen, const char *fmt, ...)
-{
-  if (err && errlen) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, errlen, fmt, ap);
-    va_end(ap);
-  }
-  return -1;
-}
 
 void cli_transform_init(CliTransform *tr)
 {
@@ -93,7 +78,7 @@ int cli_parse_matrix(const char *s, double m[16], char *err, size_t errlen)
   double v[16];
   int n = parse_numbers(s, v, 16);
   if (n != 16)
-    return tr_err(err, errlen, "--handle-matrix needs exactly 16 finite numbers (row-major "
+    return cli_err(err, errlen, "--handle-matrix needs exactly 16 finite numbers (row-major "
                   "4x4), separated by spaces or commas%s", n < 0 ? "" : "; got fewer");
   memcpy(m, v, sizeof(v));
   return 0;
@@ -102,7 +87,7 @@ int cli_parse_matrix(const char *s, double m[16], char *err, size_t errlen)
 int cli_read_matrix_file(const char *path, double m[16], char *err, size_t errlen)
 {
   FILE *f = fopen(path, "r");
-  if (!f) return tr_err(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+  if (!f) return cli_err(err, errlen, "%s: cannot open: %s", path, strerror(errno));
   char text[8192];
   size_t len = 0;
   int c;
@@ -113,7 +98,7 @@ int cli_read_matrix_file(const char *path, double m[16], char *err, size_t errle
     if (in_comment) continue;
     if (len + 1 >= sizeof(text)) {
       fclose(f);
-      return tr_err(err, errlen, "%s: too long for a 4x4 matrix", path);
+      return cli_err(err, errlen, "%s: too long for a 4x4 matrix", path);
     }
     text[len++] = (char)c;
   }
@@ -122,7 +107,7 @@ int cli_read_matrix_file(const char *path, double m[16], char *err, size_t errle
   double v[16];
   int n = parse_numbers(text, v, 16);
   if (n != 16)
-    return tr_err(err, errlen, "%s: needs exactly 16 finite numbers (row-major 4x4)", path);
+    return cli_err(err, errlen, "%s: needs exactly 16 finite numbers (row-major 4x4)", path);
   memcpy(m, v, sizeof(v));
   return 0;
 }
