@@ -46,6 +46,27 @@ static ElStatus wrap_result(cholmod_sparse *M, cholmod_common *cc, ElSparse **r_
   return EL_OK;
 }
 
+/* Validates the mesh, builds its topology and a CHOLMOD state for an operator call. On
+ * failure nothing is left allocated and err holds the status. */
+static ElStatus operator_begin(const ElMeshInput *mesh, ElTopology *topo,
+                               cholmod_common **r_cc, ElError *err)
+{
+  ElStatus st = el_validate_mesh(mesh, 0, err);
+  if (st != EL_OK) {
+    return st;
+  }
+  st = el_topology_build(mesh, topo, err);
+  if (st != EL_OK) {
+    return st;
+  }
+  *r_cc = new_common(err);
+  if (*r_cc == NULL) {
+    el_topology_free(topo);
+    return EL_ERR_NO_MEMORY;
+  }
+  return EL_OK;
+}
+
 ElStatus el_laplacian(const ElMeshInput *mesh, ElLaplacian type, ElSparse **r_L,
                       ElError *err)
 {
@@ -59,19 +80,11 @@ ElStatus el_laplacian(const ElMeshInput *mesh, ElLaplacian type, ElSparse **r_L,
                         "unknown Laplacian type %d; use a value from 0 to %d", (int)type,
                         EL_LAPLACIAN_COUNT - 1);
   }
-  ElStatus st = el_validate_mesh(mesh, 0, err);
-  if (st != EL_OK) {
-    return st;
-  }
   ElTopology topo;
-  st = el_topology_build(mesh, &topo, err);
+  cholmod_common *cc = NULL;
+  const ElStatus st = operator_begin(mesh, &topo, &cc, err);
   if (st != EL_OK) {
     return st;
-  }
-  cholmod_common *cc = new_common(err);
-  if (cc == NULL) {
-    el_topology_free(&topo);
-    return EL_ERR_NO_MEMORY;
   }
   ElError local;
   ElError *e = err != NULL ? err : &local; /* builders report the status through err */
@@ -96,19 +109,11 @@ ElStatus el_energy_operator(const ElMeshInput *mesh, const ElParams *params, ElS
   if (st != EL_OK) {
     return st;
   }
-  st = el_validate_mesh(mesh, 0, err);
-  if (st != EL_OK) {
-    return st;
-  }
   ElTopology topo;
-  st = el_topology_build(mesh, &topo, err);
+  cholmod_common *cc = NULL;
+  st = operator_begin(mesh, &topo, &cc, err);
   if (st != EL_OK) {
     return st;
-  }
-  cholmod_common *cc = new_common(err);
-  if (cc == NULL) {
-    el_topology_free(&topo);
-    return EL_ERR_NO_MEMORY;
   }
   ElError local;
   ElError *e = err != NULL ? err : &local; /* builders report the status through err */
