@@ -36,6 +36,7 @@ run_blender reload     --background --factory-startup --debug-memory --python-ex
   "$ELASTICA_ARTIFACTS/reference.blend" --python "$here/test_reload.py"
 run_blender errors     "${common[@]}" --python "$here/test_errors.py"
 run_blender stack      "${common[@]}" --python "$here/test_stack.py"
+run_blender copy_apply "${common[@]}" --python "$here/test_copy_apply.py"
 run_blender render     "${common[@]}" --python "$here/test_render.py"
 # The UI test opens a real window (no --background) under Xvfb, on a scene saved first.
 run_blender ui_scene   "${common[@]}" --python "$here/test_ui_window.py"
