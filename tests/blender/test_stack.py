@@ -1,5 +1,6 @@
-"""The modifier in a real stack: quads and n-gons, Hook before it, Displace after it,
-Subdivision Surface (OpenSubdiv) on top, Edit Mode."""
+"""The modifier in a real stack: quads and n-gons; Hook, shape keys and Armature before it
+(each drives the handle: the result equals the engine's for the same motion); Displace after
+it, Subdivision Surface (OpenSubdiv) on top; Edit Mode."""
 import math
 import os
 import sys
@@ -62,6 +63,63 @@ def test_hook_before_drives_handle():
     check(err < 1e-5, "hook-driven handle differs from the engine by %.3g" % err)
 
 
+def test_shape_key_before_drives_handle():
+    ob, fixed, handle = plane_with_ngon()
+    ob.shape_key_add(name="Basis")
+    key = ob.shape_key_add(name="Lift")
+    t = Vector((0.1, 0.0, 0.5))
+    for i in handle:
+        key.data[i].co = ob.data.vertices[i].co + t
+    key.value = 0.0
+    md = add_elastica(ob)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed: %r" % md.error_message)
+    check(np.array_equal(evaluated_coords(ob), coords(ob.data)), "at value 0 the mesh must rest")
+    key.keyframe_insert("value", frame=1)
+    key.value = 1.0
+    key.keyframe_insert("value", frame=10)
+    bpy.context.scene.frame_set(10)
+    got = evaluated_coords(ob)
+    check(md.error_message == "", md.error_message)
+    ref = cli_deform(ob, fixed, handle, Matrix.Translation(t))
+    err = rel_err(got, ref)
+    print("shape key before: max relative difference to the CLI %.3g" % err)
+    check(err < 1e-5, "shape-key-driven handle differs from the engine by %.3g" % err)
+    bpy.context.scene.frame_set(1)
+    check(np.abs(evaluated_coords(ob) - coords(ob.data)).max() < 1e-6,
+          "back at frame 1 the mesh must rest again")
+
+
+def test_armature_before_drives_handle():
+    ob, fixed, handle = plane_with_ngon()
+    arm_data = bpy.data.armatures.new("Rig")
+    rig = bpy.data.objects.new("Rig", arm_data)
+    bpy.context.scene.collection.objects.link(rig)
+    bpy.context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode="EDIT")
+    bone = arm_data.edit_bones.new("Handle")  # deforms the vertex group of the same name
+    bone.head = (1.0, 0.0, 0.0)
+    bone.tail = (1.0, 0.0, 0.5)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    arm = ob.modifiers.new("Armature", "ARMATURE")
+    arm.object = rig
+    md = add_elastica(ob)
+    check(ob.modifiers[0] == arm and ob.modifiers[1] == md, "stack order")
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed: %r" % md.error_message)
+    pb = rig.pose.bones["Handle"]
+    pb.rotation_mode = "XYZ"
+    pb.rotation_euler = (math.radians(25.0), 0.0, 0.0)
+    pb.location = (0.0, 0.2, 0.0)
+    bpy.context.view_layer.update()
+    got = evaluated_coords(ob)
+    check(md.error_message == "", md.error_message)
+    # The armature moves the handle rigidly by the bone's pose relative to its rest pose.
+    M = pb.matrix @ pb.bone.matrix_local.inverted()
+    ref = cli_deform(ob, fixed, handle, M)
+    err = rel_err(got, ref)
+    print("armature before: max relative difference to the CLI %.3g" % err)
+    check(err < 1e-5, "armature-driven handle differs from the engine by %.3g" % err)
+
+
 def test_displace_after_and_subsurf_on_top():
     ob, fixed, handle = plane_with_ngon()
     empty = bpy.data.objects.new("Driver", None)
@@ -115,4 +173,5 @@ def test_edit_mode_evaluates_like_object_mode():
 
 
 run([test_quads_and_ngons_match_engine, test_hook_before_drives_handle,
+     test_shape_key_before_drives_handle, test_armature_before_drives_handle,
      test_displace_after_and_subsurf_on_top, test_edit_mode_evaluates_like_object_mode])
