@@ -405,11 +405,8 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
       return;
     }
     if (demd->bind_tris_num != tris_num) {
-      BKE_modifier_set_error(ob,
-                             md,
-                             "Faces changed (%d to %d triangles), bind again",
-                             demd->bind_tris_num,
-                             tris_num);
+      BKE_modifier_set_error(
+          ob, md, "Faces changed (%d to %d triangles), bind again", demd->bind_tris_num, tris_num);
       return;
     }
   }
@@ -649,12 +646,8 @@ static void panel_draw(const bContext *UNUSED(C), Panel *panel)
 
   modifier_vgroup_ui(
       layout, ptr, &ob_ptr, "fixed_vertex_group", "invert_fixed_vertex_group", IFACE_("Fixed"));
-  modifier_vgroup_ui(layout,
-                     ptr,
-                     &ob_ptr,
-                     "handle_vertex_group",
-                     "invert_handle_vertex_group",
-                     IFACE_("Handle"));
+  modifier_vgroup_ui(
+      layout, ptr, &ob_ptr, "handle_vertex_group", "invert_handle_vertex_group", IFACE_("Handle"));
   uiItemR(layout, ptr, "handle_object", 0, NULL, ICON_NONE);
 
   uiItemS(layout);
