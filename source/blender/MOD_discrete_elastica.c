@@ -416,6 +416,21 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
     return;
   }
   if (verts_num == 0 || tris_num == 0) {
+    if (is_binding && verts_num > 0) {
+      /* Keep the reason after the failed Bind, like the engine's own errors. */
+      DiscreteElasticaRuntime *rt = runtime_ensure(demd, verts_num);
+      if (rt->bind) {
+        el_bind_free(rt->bind);
+        rt->bind = NULL;
+      }
+      rt->bind_error.status = EL_ERR_EMPTY_MESH;
+      BLI_strncpy(rt->bind_error.message,
+                  "The mesh has no faces to deform",
+                  sizeof(rt->bind_error.message));
+      rt->signature = 0;
+      BKE_modifier_set_error(ob, md, "Bind failed: %s", rt->bind_error.message);
+      return;
+    }
     BKE_modifier_set_error(ob, md, "The mesh has no faces to deform");
     return;
   }

@@ -566,10 +566,10 @@ static void print_bind_info(const ElBindInfo *bi, const ElParams *p, double wall
          enum_name(energy_names, p->energy), enum_name(constraint_names, p->constraint),
          enum_name(solver_names, p->solver),
          p->detail == EL_DETAIL_DEND ? ", DEND detail" : "");
-  report("bind info: vertices %d, triangles %d, fixed %d, handle %d, free %d, loose %d, "
-         "components %d",
+  report("bind info: vertices %d, triangles %d, fixed %d, handle %d, free %d, loose %d "
+         "(of which %d attached doubles), components %d",
          bi->num_verts, bi->num_tris, bi->num_fixed, bi->num_handle, bi->num_free,
-         bi->num_loose, bi->num_components);
+         bi->num_loose, bi->num_attached, bi->num_components);
   report("bind info: solver used %s%s, symmetric %d, system %lld x %lld, nnz %lld, "
          "factor nnz %lld, memory %.2f MB",
          bi->factorized ? (bi->used_cholmod ? "direct CHOLMOD LL^T" : "direct UMFPACK LU")

@@ -151,7 +151,8 @@ typedef struct ElMeshInput {
   const double *rest_co; /* 3 * num_verts, xyz interleaved */
   int num_tris;
   const int *tris;       /* 3 * num_tris vertex indices (any orientation, consistent per
-                            component for DEND); degenerate triangles are allowed */
+                            component for DEND); degenerate triangles are allowed
+                            (and skipped, see el_bind) */
   const unsigned char *roles; /* num_verts ElRole values */
   const double *weights; /* num_verts weights in [0, 1] (soft penalty scale), or NULL = 1 */
 } ElMeshInput;
@@ -161,8 +162,11 @@ typedef struct ElBind ElBind; /* opaque */
 /* Builds topology, Laplacian, curvature and energy, applies the constraint mode and
  * factors the system. On failure returns NULL-equivalent status, sets *r_bind = NULL,
  * fills `err` (which may be NULL) and frees everything it allocated. Vertices that belong
- * to no triangle ("loose") are not part of the system: a deform passes them through
- * (constrained: their target; free: their rest position). */
+ * to no used triangle ("loose") are not part of the system: a deform passes them through
+ * (constrained: their target; free: their rest position, or, for a vertex that sits on a
+ * used vertex and is joined to it by zero-length edges of degenerate triangles, an
+ * unmerged double, that vertex's result). A triangle with a repeated vertex or a
+ * zero-length edge (<= 1e-6 x the mean edge length) is unused. */
 ElStatus el_bind(const ElMeshInput *mesh, const ElParams *params, ElBind **r_bind,
                  ElError *err);
 
@@ -185,6 +189,8 @@ typedef struct ElBindInfo {
   double operator_seconds; /* of which: topology, Laplacian, energy, reduced system */
   double factor_seconds;   /* of which: ordering, factorization, condition estimate,
                               solve workspaces (or the iterative set-up) */
+  int num_attached;       /* loose vertices that sit on a used vertex, joined to it by
+                             zero-length edges (unmerged doubles): they follow it */
 } ElBindInfo;
 
 ElStatus el_bind_info(const ElBind *bind, ElBindInfo *r_info);

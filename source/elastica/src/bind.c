@@ -34,6 +34,7 @@ void el_bind_free(ElBind *b)
   el_system_free(&b->sys, &b->cc);
   el_partition_free(&b->part);
   free(b->rest);
+  free(b->attach);
   free(b->dc);
   free(b->rhs_con);
   free(b->rhs);
@@ -106,6 +107,7 @@ static void bind_fill_info(ElBind *b, const ElTopology *topo, int symmetric)
   in->num_handle = b->part.num_handle;
   in->num_free = b->part.num_free;
   in->num_loose = b->part.num_loose;
+  in->num_attached = topo->num_attached;
   in->num_components = topo->num_components;
   in->symmetric = symmetric;
   in->factorized = b->use_direct;
@@ -226,6 +228,11 @@ ElStatus el_bind(const ElMeshInput *mesh, const ElParams *params, ElBind **r_bin
   st = bind_alloc_workspaces(b, mesh->rest_co, &e);
   if (st != EL_OK) {
     goto fail;
+  }
+  if (topo.num_attached > 0) {
+    b->attach = topo.attach; /* taken over from the topology */
+    topo.attach = NULL;
+    b->own_bytes += sizeof(int) * (size_t)b->num_verts;
   }
   bind_fill_info(b, &topo, symmetric);
   el_topology_free(&topo);

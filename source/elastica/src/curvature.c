@@ -57,7 +57,7 @@ ElStatus el_build_curvature(const ElTopology *topo, const double *co, double *r_
   el_mixed_area(topo, co, area);
   for (int t = 0; t < topo->num_tris; t++) {
     const int *tv = topo->tris + 3 * t;
-    if (tv[0] == tv[1] || tv[1] == tv[2] || tv[0] == tv[2]) {
+    if (!topo->tri_ok[t]) {
       continue;
     }
     for (int k = 0; k < 3; k++) {

@@ -7,7 +7,9 @@
  * and assembles the output in the handle's own buffer:
  *   hard: constrained vertex = its target, copied (bitwise equal); free = rest + d;
  *   soft: every vertex of a triangle = rest + d (constraints are penalties);
- *   loose (no triangle): FIXED/HANDLE -> target, FREE -> rest.
+ *   loose (no triangle): FIXED/HANDLE -> target, FREE -> rest, or, if attached to a
+ *   vertex it sits on (topology.c: an unmerged double), that vertex's result plus their
+ *   (zero-length) rest offset.
  * The caller's r_positions is written only after everything succeeded, so an error leaves
  * it untouched and targets may alias r_positions. Nothing here allocates: every buffer
  * was made by el_bind (direct solves reuse their workspaces, see direct.c).
@@ -106,6 +108,17 @@ static ElStatus deform_core(ElBind *b, const double *targets, ElDeformInfo *r_in
   }
   if (st != EL_OK) {
     return st;
+  }
+  if (b->attach != NULL) {
+    for (size_t v = 0; v < nvs; v++) {
+      const int a = b->attach[v];
+      if (a >= 0 && !part->reads_target[v]) {
+        for (size_t k = 0; k < 3; k++) {
+          b->out[3 * v + k] =
+              b->out[3 * (size_t)a + k] + (b->rest[3 * v + k] - b->rest[3 * (size_t)a + k]);
+        }
+      }
+    }
   }
   for (size_t i = 0; i < 3 * nvs; i++) {
     if (!isfinite(b->out[i])) {

@@ -62,7 +62,7 @@ void el_mixed_area(const ElTopology *topo, const double *co, double *r_area)
   int counted = 0;
   for (int t = 0; t < topo->num_tris; t++) {
     const int *tv = topo->tris + 3 * t;
-    if (tv[0] == tv[1] || tv[1] == tv[2] || tv[0] == tv[2]) {
+    if (!topo->tri_ok[t]) {
       continue;
     }
     const double *p[3] = {co + 3 * (size_t)tv[0], co + 3 * (size_t)tv[1],
@@ -122,7 +122,7 @@ ElStatus el_mesh_check_area(const ElTopology *topo, const double *co, ElError *e
 {
   for (int t = 0; t < topo->num_tris; t++) {
     const int *tv = topo->tris + 3 * t;
-    if (tv[0] == tv[1] || tv[1] == tv[2] || tv[0] == tv[2]) {
+    if (!topo->tri_ok[t]) {
       continue;
     }
     double e01[3], e02[3], e12[3];

@@ -43,8 +43,21 @@ typedef struct ElTopology {
   int num_components;
   int *component_size;    /* num_components */
   unsigned char *is_boundary; /* vertex on a boundary or non-manifold edge */
-  int num_loose;          /* vertices in no non-degenerate triangle */
+  int num_loose;          /* vertices in no used triangle */
+  /* per triangle: 1 if used, 0 if degenerate (a repeated vertex index, or a zero-length
+   * edge: two or three coincident corners, edge <= EL_EDGE_FLOOR x the mean edge length).
+   * Every consumer skips unused triangles. */
+  unsigned char *tri_ok;
+  double edge_floor;      /* the zero-length threshold used */
+  /* per vertex: a loose vertex joined through zero-length edges (of degenerate triangles)
+   * to a vertex of a used triangle gets the lowest such vertex (it is "attached" to it and
+   * follows it: a double left by an unmerged duplicate); otherwise -1 */
+  int *attach;
+  int num_attached;
 } ElTopology;
+
+/* An edge no longer than this times the mean edge length counts as zero-length. */
+#define EL_EDGE_FLOOR 1.0e-6
 
 ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError *err);
 void el_topology_free(ElTopology *topo);

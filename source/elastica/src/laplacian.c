@@ -4,8 +4,9 @@
  * Convention (elastica.h): L_ij is the edge weight of the discretization, L_ii is minus
  * the sum of the off-diagonal entries of row i, so every row sums to zero (L * 1 = 0).
  * The output is an n x n cholmod_sparse (real, packed, sorted, stype 0) assembled from a
- * cholmod_triplet (duplicates summed). Rows and columns of loose vertices (in no
- * non-degenerate triangle) are empty; triangles with a repeated index are skipped.
+ * cholmod_triplet (duplicates summed). Rows and columns of loose vertices (in no used
+ * triangle) are empty; unused triangles (a repeated index or a zero-length edge,
+ * topology.c) are skipped, so the zero-length guards below are only a second line.
  *
  *   CONSTANT        L_ij = 1 for every unique edge, L_ii = -deg(i)            (42)
  *   UMBRELLA        L_ij = 1 / deg(i), L_ii = -1                               (44)
@@ -97,7 +98,7 @@ static void cotan_weights(const ElTopology *topo, const double *co, const double
 {
   for (int t = 0; t < topo->num_tris; t++) {
     const int *tv = topo->tris + 3 * t;
-    if (tv[0] == tv[1] || tv[1] == tv[2] || tv[0] == tv[2]) {
+    if (!topo->tri_ok[t]) {
       continue;
     }
     for (int k = 0; k < 3; k++) {
@@ -125,7 +126,7 @@ static void mean_value_weights(const ElTopology *topo, const double *co, double 
 {
   for (int t = 0; t < topo->num_tris; t++) {
     const int *tv = topo->tris + 3 * t;
-    if (tv[0] == tv[1] || tv[1] == tv[2] || tv[0] == tv[2]) {
+    if (!topo->tri_ok[t]) {
       continue;
     }
     for (int k = 0; k < 3; k++) {

@@ -192,6 +192,8 @@ struct ElBind {
   ElParams params;
   int num_verts, num_tris;
   double *rest;         /* 3 * num_verts copy of the rest coordinates */
+  int *attach;          /* num_verts, from the topology (a loose double follows the vertex
+                           it sits on), or NULL when no vertex is attached */
   ElPartition part;
   ElSystem sys;
   int use_direct;

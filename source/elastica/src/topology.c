@@ -1,5 +1,6 @@
 /*
- * topology.c - combinatorial structure of a triangle mesh (no geometry).
+ * topology.c - combinatorial structure of a triangle mesh (geometry only to find
+ * coincident corners).
  *
  * Built from an already validated ElMeshInput (el_validate_mesh):
  *   - corner CSR: the corners c = 3 t + k of every vertex, in increasing c;
@@ -10,19 +11,33 @@
  *     (a boundary edge has 1, a non-manifold edge 3 or more);
  *   - loose vertices (in no non-degenerate triangle) get component -1, no corners, no
  *     neighbours, is_boundary 0.
- * Degenerate triangles are those with a repeated vertex index (e.g. 4 4 7). They are
- * skipped entirely: they have no corners in the corner CSR (so vert_corner_start[num_verts]
- * can be less than 3 * num_tris), add no adjacency and join no components. Triangles with
- * distinct indices but zero area are kept; geometry code guards them.
+ * Degenerate triangles are those with a repeated vertex index (e.g. 4 4 7) or a
+ * zero-length edge (two or three corners at one point, as unmerged doubles leave them: an
+ * edge no longer than EL_EDGE_FLOOR times the mean edge length of the triangles). They are
+ * skipped entirely (tri_ok = 0): they have no corners in the corner CSR (so
+ * vert_corner_start[num_verts] can be less than 3 * num_tris), add no adjacency and join no
+ * components; a triangle has no defined angles, so no Laplacian could weight it, and a
+ * vertex in such triangles only would make every system singular. Such a vertex is loose;
+ * where zero-length edges join it to a vertex of a used triangle it is attached to that
+ * vertex (attach[]) and the deform moves it with it. Triangles with distinct corners but
+ * zero area (three collinear corners, a sliver) are kept; geometry code guards them.
  */
 #include "internal.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-static int tri_is_degenerate(const int *t)
+static int tri_repeats_index(const int *t)
 {
   return t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+}
+
+static double edge_len(const double *co, int a, int b)
+{
+  const double *p = co + 3 * (size_t)a, *q = co + 3 * (size_t)b;
+  const double x = p[0] - q[0], y = p[1] - q[1], z = p[2] - q[2];
+  return sqrt(x * x + y * y + z * z);
 }
 
 static int uf_find(int *parent, int x)
@@ -82,6 +97,8 @@ void el_topology_free(ElTopology *topo)
   free(topo->component);
   free(topo->component_size);
   free(topo->is_boundary);
+  free(topo->tri_ok);
+  free(topo->attach);
   memset(topo, 0, sizeof(*topo));
 }
 
@@ -108,10 +125,13 @@ ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError 
   topo.vert_adj = malloc(2 * ncorner * sizeof(int));
   topo.component = malloc((size_t)nv * sizeof(int));
   topo.is_boundary = calloc((size_t)nv, 1);
+  topo.tri_ok = malloc((size_t)nt);
+  topo.attach = malloc((size_t)nv * sizeof(int));
   parent = malloc((size_t)nv * sizeof(int));
   fill = malloc((size_t)nv * sizeof(int));
   if (!topo.vert_corner_start || !topo.vert_corners || !topo.vert_adj_start ||
-      !topo.vert_adj || !topo.component || !topo.is_boundary || !parent || !fill) {
+      !topo.vert_adj || !topo.component || !topo.is_boundary || !topo.tri_ok ||
+      !topo.attach || !parent || !fill) {
     el_topology_free(&topo);
     free(parent);
     free(fill);
@@ -122,9 +142,59 @@ ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError 
                         nt);
   }
 
+  /* Used triangles: distinct corners and no zero-length edge. */
+  const double *co = mesh->rest_co;
+  double len_sum = 0.0;
+  long long len_count = 0;
+  for (int t = 0; t < nt; t++) {
+    const int *tv = tris + 3 * t;
+    if (tri_repeats_index(tv)) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      len_sum += edge_len(co, tv[k], tv[(k + 1) % 3]);
+      len_count++;
+    }
+  }
+  topo.edge_floor = len_count > 0 ? EL_EDGE_FLOOR * len_sum / (double)len_count : 0.0;
+  for (int t = 0; t < nt; t++) {
+    const int *tv = tris + 3 * t;
+    int ok = !tri_repeats_index(tv);
+    for (int k = 0; ok && k < 3; k++) {
+      ok = edge_len(co, tv[k], tv[(k + 1) % 3]) > topo.edge_floor;
+    }
+    topo.tri_ok[t] = (unsigned char)ok;
+  }
+  {
+    /* Nothing to deform without a triangle of non-zero area: say so before the vertex
+     * sets are made (every vertex would be loose). */
+    int any_area = 0;
+    for (int t = 0; t < nt && !any_area; t++) {
+      if (topo.tri_ok[t]) {
+        const int *tv = tris + 3 * t;
+        const double *p0 = co + 3 * (size_t)tv[0], *p1 = co + 3 * (size_t)tv[1],
+                     *p2 = co + 3 * (size_t)tv[2];
+        const double a[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+        const double b[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+        const double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2],
+                     cz = a[0] * b[1] - a[1] * b[0];
+        any_area = cx != 0.0 || cy != 0.0 || cz != 0.0;
+      }
+    }
+    if (!any_area) {
+      el_topology_free(&topo);
+      free(parent);
+      free(fill);
+      return el_error_set(err, EL_ERR_DEGENERATE,
+                          "no triangle of the mesh has a non-zero area (all %d are collinear "
+                          "or collapsed); the mesh cannot be deformed",
+                          nt);
+    }
+  }
+
   /* Corner CSR (counting sort by vertex; corners stay in increasing order). */
   for (int t = 0; t < nt; t++) {
-    if (tri_is_degenerate(tris + 3 * t)) {
+    if (!topo.tri_ok[t]) {
       continue;
     }
     for (int k = 0; k < 3; k++) {
@@ -136,7 +206,7 @@ ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError 
     fill[v] = topo.vert_corner_start[v];
   }
   for (int t = 0; t < nt; t++) {
-    if (tri_is_degenerate(tris + 3 * t)) {
+    if (!topo.tri_ok[t]) {
       continue;
     }
     for (int k = 0; k < 3; k++) {
@@ -186,7 +256,7 @@ ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError 
   }
   for (int t = 0; t < nt; t++) {
     const int *tv = tris + 3 * t;
-    if (tri_is_degenerate(tv)) {
+    if (!topo.tri_ok[t]) {
       continue;
     }
     for (int k = 0; k < 3; k++) {
@@ -219,7 +289,7 @@ ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError 
   }
   for (int t = 0; t < nt; t++) {
     const int *tv = tris + 3 * t;
-    if (tri_is_degenerate(tv)) {
+    if (!topo.tri_ok[t]) {
       continue;
     }
     uf_union(parent, tv[0], tv[1]);
@@ -245,6 +315,39 @@ ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError 
     }
     topo.component[v] = fill[root];
   }
+  /* Attached vertices: union-find over the zero-length edges of degenerate triangles; a
+   * loose vertex in a set with a used vertex follows the lowest used vertex of the set. */
+  for (int v = 0; v < nv; v++) {
+    parent[v] = v;
+    fill[v] = -1;
+    topo.attach[v] = -1;
+  }
+  for (int t = 0; t < nt; t++) {
+    const int *tv = tris + 3 * t;
+    if (topo.tri_ok[t] || tri_repeats_index(tv)) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      if (edge_len(co, tv[k], tv[(k + 1) % 3]) <= topo.edge_floor) {
+        uf_union(parent, tv[k], tv[(k + 1) % 3]);
+      }
+    }
+  }
+  for (int v = 0; v < nv; v++) {
+    const int root = uf_find(parent, v);
+    if (topo.component[v] >= 0 && fill[root] < 0) {
+      fill[root] = v; /* ascending: the lowest used vertex of the set */
+    }
+  }
+  topo.num_attached = 0;
+  for (int v = 0; v < nv; v++) {
+    const int rep = fill[uf_find(parent, v)];
+    if (topo.component[v] < 0 && rep >= 0) {
+      topo.attach[v] = rep;
+      topo.num_attached++;
+    }
+  }
+
   topo.component_size = calloc((size_t)(topo.num_components > 0 ? topo.num_components : 1),
                                sizeof(int));
   free(parent);
