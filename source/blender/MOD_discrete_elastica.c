@@ -645,7 +645,41 @@ static void updateDepsgraph(ModifierData *md, const ModifierUpdateDepsgraphConte
 /** \name User interface
  * \{ */
 
-static void panel_draw(const bContext *UNUSED(C), Panel *panel)
+/* One line on what the bind built, read from the evaluated modifier's engine handle (the
+ * panel only shows it when an evaluation has happened). */
+static void draw_bind_info(const bContext *C,
+                           uiLayout *layout,
+                           PointerRNA *ob_ptr,
+                           PointerRNA *ptr)
+{
+  Depsgraph *depsgraph = CTX_data_depsgraph_pointer(C);
+  Object *ob = (Object *)ob_ptr->data;
+  ModifierData *md = (ModifierData *)ptr->data;
+  if (depsgraph == NULL || ob == NULL || md == NULL) {
+    return;
+  }
+  ModifierData *md_eval = BKE_modifier_get_evaluated(depsgraph, ob, md);
+  const DiscreteElasticaRuntime *rt = md_eval ? (const DiscreteElasticaRuntime *)md_eval->runtime :
+                                                NULL;
+  ElBindInfo info;
+  if (rt == NULL || rt->bind == NULL || el_bind_info(rt->bind, &info) != EL_OK) {
+    return;
+  }
+  const char *solver = info.factorized ? (info.used_cholmod ? IFACE_("Cholesky") : IFACE_("LU")) :
+                                         IFACE_("Iterative");
+  char text[256];
+  BLI_snprintf(text,
+               sizeof(text),
+               IFACE_("%d vertices, %d free, %s%s, %.1f MB"),
+               info.num_verts,
+               info.num_free,
+               solver,
+               info.fell_back ? IFACE_(" (fallback)") : "",
+               (double)info.memory_bytes / (1024.0 * 1024.0));
+  uiItemL(layout, text, ICON_INFO);
+}
+
+static void panel_draw(const bContext *C, Panel *panel)
 {
   uiLayout *col, *row;
   uiLayout *layout = panel->layout;
@@ -682,6 +716,9 @@ static void panel_draw(const bContext *UNUSED(C), Panel *panel)
           is_bound ? IFACE_("Unbind") : IFACE_("Bind"),
           ICON_NONE,
           "OBJECT_OT_discrete_elastica_bind");
+  if (is_bound) {
+    draw_bind_info(C, layout, &ob_ptr, ptr);
+  }
 
   modifier_panel_end(layout, ptr);
 }
