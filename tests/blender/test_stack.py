@@ -1,6 +1,7 @@
 """The modifier in a real stack: quads and n-gons; Hook, shape keys and Armature before it
-(each drives the handle: the result equals the engine's for the same motion); Displace after
-it, Subdivision Surface (OpenSubdiv) on top; Edit Mode."""
+(each drives the handle: the result equals the engine's for the same motion); Subdivision
+Surface before it (binds the subdivided mesh); Displace after it, Subdivision Surface
+(OpenSubdiv) on top; Edit Mode."""
 import math
 import os
 import sys
@@ -120,6 +121,59 @@ def test_armature_before_drives_handle():
     check(err < 1e-5, "armature-driven handle differs from the engine by %.3g" % err)
 
 
+def test_subsurf_before_binds_the_subdivided_mesh():
+    """A Subdivision Surface before the modifier: it binds and deforms the subdivided mesh
+    (vertex groups are interpolated by OpenSubdiv); vertices of weight 1 keep their exact
+    targets, and changing the subdivision level asks for a new bind."""
+    reset_scene()
+    ob = grid_bar(nx=3, ny=3, nz=12, size=(1.0, 1.0, 4.0), triangulate=False)
+    slab_group(ob, "Fixed", 2, "<", -1.9)
+    slab_group(ob, "Handle", 2, ">", 1.9)
+    sub = ob.modifiers.new("Subdivision", "SUBSURF")
+    sub.levels = 1
+    empty = bpy.data.objects.new("Driver", None)
+    empty.location = (0.0, 0.0, 2.0)
+    bpy.context.scene.collection.objects.link(empty)
+    md = add_elastica(ob, handle_object=empty)
+    check(bind(ob, md) == {"FINISHED"} and md.is_bound, "bind failed: %r" % md.error_message)
+    n_sub = md.bind_vertex_count
+    check(n_sub > len(ob.data.vertices), "bound %d vertices, not the subdivided mesh" % n_sub)
+    md.show_viewport = False
+    inp = evaluated_coords(ob)
+    md.show_viewport = True
+    check(np.array_equal(evaluated_coords(ob), inp), "bound at rest must not move")
+    empty.location = (0.0, 0.6, 2.2)
+    got = evaluated_coords(ob)
+    check(md.error_message == "", md.error_message)
+    check(np.all(np.isfinite(got)), "non-finite positions")
+    # Weight-1 vertices of the subdivided mesh: the evaluated groups tell which.
+    dg = bpy.context.evaluated_depsgraph_get()
+    ob_eval = ob.evaluated_get(dg)
+    me = ob_eval.to_mesh()
+    gi = {g.name: g.index for g in ob.vertex_groups}
+    w = {name: np.zeros(len(me.vertices)) for name in gi}
+    for v in me.vertices:
+        for g in v.groups:
+            for name, idx in gi.items():
+                if g.group == idx:
+                    w[name][v.index] = g.weight
+    ob_eval.to_mesh_clear()
+    fixed = np.nonzero(w["Fixed"] >= 1.0)[0]
+    handle = np.nonzero(w["Handle"] >= 1.0)[0]
+    check(len(fixed) > 0 and len(handle) > 0, "no full-weight vertices after subdivision")
+    check(np.array_equal(got[fixed], inp[fixed]), "fixed vertices moved")
+    shift = np.array([0.0, 0.6, 0.2], dtype=np.float32)
+    check(np.abs(got[handle] - (inp[handle] + shift)).max() < 1e-5, "handle off its target")
+    check(np.abs(got - inp).max() > 0.1, "nothing moved")
+    sub.levels = 2
+    after = evaluated_coords(ob)
+    check("bind again" in md.error_message,
+          "a new subdivision level should ask for a new bind, got %r" % md.error_message)
+    md.show_viewport = False
+    check(np.array_equal(after, evaluated_coords(ob)), "on error the mesh must pass through")
+    md.show_viewport = True
+
+
 def test_displace_after_and_subsurf_on_top():
     ob, fixed, handle = plane_with_ngon()
     empty = bpy.data.objects.new("Driver", None)
@@ -174,4 +228,5 @@ def test_edit_mode_evaluates_like_object_mode():
 
 run([test_quads_and_ngons_match_engine, test_hook_before_drives_handle,
      test_shape_key_before_drives_handle, test_armature_before_drives_handle,
+     test_subsurf_before_binds_the_subdivided_mesh,
      test_displace_after_and_subsurf_on_top, test_edit_mode_evaluates_like_object_mode])
