@@ -759,7 +759,7 @@ static void detail_panel_draw(const bContext *UNUSED(C), Panel *panel)
 
   uiItemR(layout, ptr, "detail_mode", 0, NULL, ICON_NONE);
   uiLayout *col = uiLayoutColumn(layout, true);
-  uiLayoutSetActive(col, RNA_enum_get(ptr, "detail_mode") == MOD_DELASTICA_DETAIL_DEND);
+  uiLayoutSetActive(col, RNA_enum_get(ptr, "detail_mode") != MOD_DELASTICA_DETAIL_NONE);
   uiItemR(col, ptr, "detail_iterations", 0, IFACE_("Iterations"), ICON_NONE);
   uiItemR(col, ptr, "detail_strength", 0, IFACE_("Strength"), ICON_NONE);
   uiItemR(col, ptr, "detail_tolerance", 0, IFACE_("Tolerance"), ICON_NONE);

@@ -77,10 +77,11 @@ static const char *help_text =
     "  --tolerance T         iterative relative residual                       [1e-5]\n"
     "  --max-iterations N    iterative cap (GMRES restarts every 50)           [50]\n"
     "  --no-fallback         direct solver: fail instead of falling back to iterative\n"
-    "  --detail none|dend|arap   detail preservation (arap: reserved, unsupported) [none]\n"
-    "  --detail-iterations N DEND outer iterations per deform                  [10]\n"
-    "  --detail-tolerance T  DEND stop: step <= T * bbox diagonal              [1e-3]\n"
-    "  --detail-strength L   DEND lambda_2 (relative)                          [1]\n"
+    "  --detail none|dend|arap   detail preservation: the seed's DEND, or rotations fitted\n"
+    "                        as rigidly as possible per vertex (ARAP)         [none]\n"
+    "  --detail-iterations N DEND/ARAP outer iterations per deform             [10]\n"
+    "  --detail-tolerance T  DEND/ARAP stop: step <= T * bbox diagonal         [1e-3]\n"
+    "  --detail-strength L   DEND/ARAP lambda_2 (relative)                     [1]\n"
     "\n"
     "RUN\n"
     "  --frames N            deform N frames, frame f using the fraction f/N of the motion\n"
@@ -565,7 +566,8 @@ static void print_bind_info(const ElBindInfo *bi, const ElParams *p, double wall
          wall, bi->bind_seconds, bi->operator_seconds, bi->factor_seconds, enum_name(laplacian_names, p->laplacian),
          enum_name(energy_names, p->energy), enum_name(constraint_names, p->constraint),
          enum_name(solver_names, p->solver),
-         p->detail == EL_DETAIL_DEND ? ", DEND detail" : "");
+         p->detail == EL_DETAIL_DEND ? ", DEND detail" :
+         p->detail == EL_DETAIL_ARAP ? ", ARAP detail" : "");
   report("bind info: vertices %d, triangles %d, fixed %d, handle %d, free %d, loose %d "
          "(of which %d attached doubles), components %d",
          bi->num_verts, bi->num_tris, bi->num_fixed, bi->num_handle, bi->num_free,
@@ -657,8 +659,9 @@ static int run_deform(const CliMesh *m, const unsigned char *roles, const double
       report("frame %d/%d: deform %.6f s (engine %.6f s), iterations %d, residual %.3g, "
              "converged %d",
              f, ro->frames, times[f - 1], di.seconds, di.iterations, di.residual, di.converged);
-    if (params->detail == EL_DETAIL_DEND)
-      report("frame %d/%d: DEND outer iterations %d", f, ro->frames, di.detail_iterations);
+    if (params->detail != EL_DETAIL_NONE)
+      report("frame %d/%d: %s outer iterations %d", f, ro->frames,
+             params->detail == EL_DETAIL_DEND ? "DEND" : "ARAP", di.detail_iterations);
     if (ro->out_frames) {
       char path[4096];
       snprintf(path, sizeof(path), ro->out_frames, f);

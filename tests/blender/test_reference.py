@@ -66,13 +66,19 @@ def test_keyframed_empty_matches_engine():
     check(os.path.exists(BLEND), "file not saved")
 
 
-def test_total_curvature_and_soft_match_engine():
+def test_other_settings_match_engine():
     for props, extra in (
         (dict(energy="TOTAL_CURVATURE"), ["--energy", "total-curvature"]),
         (dict(energy="MEMBRANE", laplacian_type="MEAN_VALUE"),
          ["--energy", "membrane", "--laplacian", "mean-value"]),
         (dict(constraint_mode="SOFT", soft_strength=1000.0),
          ["--constraint", "soft", "--soft-strength", "1000"]),
+        # Nonlinear modes, iterated to a tight tolerance: the modifier may start from
+        # another point (warm start) than the CLI, the fixed point is the same.
+        (dict(detail_mode="DEND", detail_tolerance=1e-9, detail_iterations=300),
+         ["--detail", "dend", "--detail-tolerance", "1e-9", "--detail-iterations", "300"]),
+        (dict(detail_mode="ARAP", detail_tolerance=1e-9, detail_iterations=300),
+         ["--detail", "arap", "--detail-tolerance", "1e-9", "--detail-iterations", "300"]),
     ):
         ob, md, empty, fixed, handle, bind_world = build_scene(**props)
         bpy.context.scene.frame_set(16)
@@ -84,4 +90,4 @@ def test_total_curvature_and_soft_match_engine():
         check(err < 1e-5, "%s: modifier differs from the engine by %.3g" % (props, err))
 
 
-run([test_keyframed_empty_matches_engine, test_total_curvature_and_soft_match_engine])
+run([test_keyframed_empty_matches_engine, test_other_settings_match_engine])

@@ -116,7 +116,7 @@ run_expect 0 "frame 4/4" "$E" deform --in bar.obj --fixed fixed.txt --handle han
 cmp -s fr_4.obj twist4.obj && ok || bad "last frame differs from --out"
 vlines twist4.obj >c.txt; vlines twist.obj >b.txt; cmp -s b.txt c.txt && ok || bad "frame 4/4 differs from a one-step twist"
 run_expect 0 "" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --rotate 90 --float --out twistf.obj
-run_expect 0 "DEND outer iterations" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --rotate 45 --axis x --detail dend --out dend.obj
+run_expect 0 "outer iterations" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --rotate 45 --axis x --detail dend --out dend.obj
 run_expect 0 "UMFPACK" "$E" deform --in plane.obj --fixed pf.txt --handle ph.txt --rotate -30 --axis y --energy total-curvature --out p.obj
 run_expect 0 "" "$E" deform --in plane.obj --fixed pf.txt --handle ph.txt --rotate -30 --axis y --constraint soft --soft-strength 1e4 --out ps.obj
 for lap in constant umbrella fujiwara cotan-voronoi mean-value cotan; do
@@ -189,7 +189,7 @@ run_expect 2 "unknown format" "$E" deform --in bar.obj --fixed fixed.txt --out x
 run_expect 2 "unknown command" "$E" frobnicate
 run_expect 2 "exactly one %d" "$E" deform --in bar.obj --fixed fixed.txt --out-frames 'f_%s.obj'
 run_expect 1 "EL_ERR_NO_CONSTRAINT" "$E" deform --in bar.obj --out x.obj
-run_expect 1 "EL_ERR_UNSUPPORTED" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail arap
+run_expect 0 "ARAP detail" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail arap --rotate 30 --out arap.obj
 run_expect 1 "EL_ERR_INVALID_ARGUMENT" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --energy combined --stretch -1
 # Two disjoint triangles, only one constrained: an unconstrained component.
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 0 0\nv 6 0 0\nv 5 1 0\nf 1 2 3\nf 4 5 6\n' >two.obj

@@ -26,6 +26,10 @@
 
 #include <stdio.h>
 
+/* The mode under test: every check runs for DEND, then for ARAP. */
+static ElDetail g_mode = EL_DETAIL_DEND;
+#define MODE_NAME (g_mode == EL_DETAIL_DEND ? "DEND" : "ARAP")
+
 /* Box bar along x, 4 x 0.5 x 0.5, fixed at x <= 0.2, handle at x >= 3.8. */
 static TmMesh make_bar(int jitter)
 {
@@ -63,12 +67,12 @@ static void test_rest(void)
       for (int l = 0; l < EL_LAPLACIAN_COUNT; l++) {
         ElParams p;
         el_params_default(&p);
-        p.detail = EL_DETAIL_DEND;
+        p.detail = g_mode;
         p.energy = (ElEnergy)e;
         p.laplacian = (ElLaplacian)l;
         p.constraint = (ElConstraintMode)c;
         char what[128];
-        snprintf(what, sizeof(what), "DEND rest %s/%s/%s", bt_energy_name[e], bt_lap_name[l],
+        snprintf(what, sizeof(what), "%s rest %s/%s/%s", MODE_NAME, bt_energy_name[e], bt_lap_name[l],
                  c ? "soft" : "hard");
         ElBind *b = bt_bind(&m, &p, what);
         ElDeformInfo info;
@@ -124,10 +128,10 @@ static void test_hard_exact_and_converges(void)
     }
     ElParams p;
     el_params_default(&p);
-    p.detail = EL_DETAIL_DEND;
+    p.detail = g_mode;
     p.energy = (ElEnergy)e;
     char what[64];
-    snprintf(what, sizeof(what), "DEND 30deg %s %s", plane ? "plane" : "bar",
+    snprintf(what, sizeof(what), "%s 30deg %s %s", MODE_NAME, plane ? "plane" : "bar",
              bt_energy_name[e]);
     ElBind *b = bt_bind(&m, &p, what);
     ElDeformInfo info;
@@ -226,20 +230,27 @@ static void test_detail_preservation(void)
       el_params_default(&p);
       p.laplacian = cases[c].l;
       bt_solve_once(&m, &p, targets, lin, NULL, "linear");
-      p.detail = EL_DETAIL_DEND;
+      p.detail = g_mode;
       p.detail_iterations = 50;
       p.detail_strength = cases[c].strength;
       ElDeformInfo info;
       bt_solve_once(&m, &p, targets, dend, &info, "dend");
       const double e_lin = length_error(&m, p.laplacian, lin);
       const double e_dend = length_error(&m, p.laplacian, dend);
-      printf("bar %s 90deg, %-13s strength %2g: Laplacian length error linear %.4f, DEND "
+      printf("bar %s 90deg, %-13s strength %2g: Laplacian length error linear %.4f, %s "
              "%.4f = %.2f x (%d iterations)\n",
              twist ? "twist" : "bend ", bt_lap_name[p.laplacian], p.detail_strength, e_lin,
-             e_dend, e_dend / e_lin, info.detail_iterations);
-      TM_CHECK(e_dend <= cases[c].bound * e_lin,
-               "DEND does not preserve the detail better: %.4f vs %.4f (bound %.2f x)",
-               e_dend, e_lin, cases[c].bound);
+             MODE_NAME, e_dend, e_dend / e_lin, info.detail_iterations);
+      /* ARAP's bounds at strength 10: 0.05 looser; with mean value only "not worse" (its
+       * bent bar measured 0.97 x: the ARAP rotations fit uniformly weighted edges, which
+       * the mean-value coordinates do not follow) */
+      double bound = cases[c].bound;
+      if (g_mode == EL_DETAIL_ARAP && cases[c].strength > 1.0) {
+        bound = cases[c].l == EL_LAPLACIAN_MEAN_VALUE ? 1.0 : bound + 0.05;
+      }
+      TM_CHECK(e_dend <= bound * e_lin,
+               "%s does not preserve the detail better: %.4f vs %.4f (bound %.2f x)",
+               MODE_NAME, e_dend, e_lin, bound);
     }
     free(targets);
     free(lin);
@@ -269,16 +280,18 @@ static void test_rigid_rotation(void)
   ElParams p;
   el_params_default(&p);
   bt_solve_once(&m, &p, targets, lin, NULL, "rigid linear");
-  p.detail = EL_DETAIL_DEND;
+  p.detail = g_mode;
   ElDeformInfo info;
   bt_solve_once(&m, &p, targets, dend, &info, "rigid dend");
   const double e_lin = bt_max_diff(lin, rigid, m.num_verts);
   const double e_dend = bt_max_diff(dend, rigid, m.num_verts);
-  printf("bar rigidly rotated 90deg: max distance to the rotated bar linear %.4f, DEND %.4f "
+  printf("bar rigidly rotated 90deg: max distance to the rotated bar linear %.4f, %s %.4f "
          "(%d iterations)\n",
-         e_lin, e_dend, info.detail_iterations);
-  TM_CHECK(e_dend <= 0.65 * e_lin && info.detail_iterations < p.detail_iterations,
-           "rigid rotation: DEND %.4f vs linear %.4f, %d iterations", e_dend, e_lin,
+         e_lin, MODE_NAME, e_dend, info.detail_iterations);
+  /* measured: DEND 0.59 x, ARAP 0.70 x the linear distance */
+  const double bound = g_mode == EL_DETAIL_DEND ? 0.65 : 0.75;
+  TM_CHECK(e_dend <= bound * e_lin && info.detail_iterations < p.detail_iterations,
+           "rigid rotation: %s %.4f vs linear %.4f, %d iterations", MODE_NAME, e_dend, e_lin,
            info.detail_iterations);
   free(targets);
   free(rigid);
@@ -297,7 +310,7 @@ static void test_iterative_and_soft(void)
   bar_targets(&m, 0.6, targets);
   ElParams p;
   el_params_default(&p);
-  p.detail = EL_DETAIL_DEND;
+  p.detail = g_mode;
   ElDeformInfo di, ii;
   bt_solve_once(&m, &p, targets, dir, &di, "DEND direct");
   p.solver = EL_SOLVER_ITERATIVE;
@@ -310,7 +323,7 @@ static void test_iterative_and_soft(void)
            ii.detail_iterations, di.detail_iterations, ii.converged);
 
   el_params_default(&p);
-  p.detail = EL_DETAIL_DEND;
+  p.detail = g_mode;
   p.constraint = EL_CONSTRAINT_SOFT;
   p.soft_strength = 1e5;
   bt_solve_once(&m, &p, targets, itr, &ii, "DEND soft");
@@ -332,11 +345,15 @@ static void test_iterative_and_soft(void)
 
 int main(void)
 {
-  test_rest();
-  test_hard_exact_and_converges();
-  test_detail_preservation();
-  test_rigid_rotation();
-  test_iterative_and_soft();
+  for (int mode = EL_DETAIL_DEND; mode <= EL_DETAIL_ARAP; mode++) {
+    g_mode = (ElDetail)mode;
+    printf("---- %s ----\n", g_mode == EL_DETAIL_DEND ? "DEND" : "ARAP");
+    test_rest();
+    test_hard_exact_and_converges();
+    test_detail_preservation();
+    test_rigid_rotation();
+    test_iterative_and_soft();
+  }
   printf("test_dend: all checks passed\n");
   return 0;
 }

@@ -14,7 +14,8 @@
  *   - on a box bar (grid triangles with exact right angles, whose cotangent weight is 0)
  *     the internal operator stores no exact zero for any energy and cotan Laplacian (the
  *     stored pattern is what CHOLMOD orders and fills), while BENDING still equals L (L x);
- *   - parameter errors (bad energy, negative stretch, ARAP) and degenerate meshes return
+ *   - parameter errors (bad energy, negative stretch, unknown detail mode) and degenerate
+ *     meshes return
  *     their status with a message and leave *r_A NULL.
  */
 #include "internal.h"
@@ -277,10 +278,10 @@ static void test_errors(void)
   TM_STATUS(el_energy_operator(&in, &p, &A, &err), EL_ERR_INVALID_ARGUMENT);
 
   el_params_default(&p);
-  p.detail = EL_DETAIL_ARAP;
+  p.detail = (ElDetail)7;
   A = sentinel;
-  TM_STATUS(el_energy_operator(&in, &p, &A, &err), EL_ERR_UNSUPPORTED);
-  TM_CHECK(A == NULL && err.message[0] != '\0', "ARAP");
+  TM_STATUS(el_energy_operator(&in, &p, &A, &err), EL_ERR_INVALID_ARGUMENT);
+  TM_CHECK(A == NULL && err.message[0] != '\0', "unknown detail mode");
 
   el_params_default(&p);
   TM_STATUS(el_energy_operator(&in, NULL, &A, &err), EL_ERR_INVALID_ARGUMENT);

@@ -6,7 +6,7 @@
  * sentinel), and the same call with err == NULL returns the same status. Cases: NULL
  * mesh / params / r_bind, empty mesh (0 vertices, 0 triangles, negative count), too large
  * counts, NULL coordinates / triangles / roles, index out of range, NaN and infinite rest
- * coordinate, role value 3, weight 1.5, NaN weight, bad parameter, ARAP unsupported, no
+ * coordinate, role value 3, weight 1.5, NaN weight, bad parameter, unknown detail mode, no
  * constrained vertex, constrained vertices that are all loose, a component without
  * constraint (two disjoint grids, one constrained: the message names a vertex of the
  * other grid and its size), soft weights all 0, all-degenerate triangles.
@@ -137,8 +137,8 @@ static void test_bind_errors(void)
     q.tolerance = 0.0;
     expect_bind_error(&in, &q, EL_ERR_INVALID_ARGUMENT, "tolerance 0", NULL);
     q = p;
-    q.detail = EL_DETAIL_ARAP;
-    expect_bind_error(&in, &q, EL_ERR_UNSUPPORTED, "ARAP", NULL);
+    q.detail = (ElDetail)3;
+    expect_bind_error(&in, &q, EL_ERR_INVALID_ARGUMENT, "unknown detail mode", NULL);
   }
   {
     TmMesh c = tm_copy(&m);

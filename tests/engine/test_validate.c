@@ -202,7 +202,7 @@ static void test_params(void)
       case 11: p.tolerance = 2.0; break;
       case 12: p.max_iterations = 0; break;
       case 13: p.detail = (ElDetail)3; break;
-      case 14: p.detail = EL_DETAIL_ARAP; expect = EL_ERR_UNSUPPORTED; break;
+      case 14: p.detail = (ElDetail)-1; break;
       case 15: p.detail_iterations = 0; break;
       case 16: p.detail_tolerance = -1.0; break;
       case 17: p.detail_strength = 0.0; break;

@@ -110,7 +110,8 @@ typedef enum ElSolver {
 typedef enum ElDetail {
   EL_DETAIL_NONE = 0, /* linear: one solve per deform */
   EL_DETAIL_DEND = 1, /* seed IV.2.1.1: rotate the rest Laplacian coordinates, iterate */
-  EL_DETAIL_ARAP = 2  /* reserved: returns EL_ERR_UNSUPPORTED in this version */
+  EL_DETAIL_ARAP = 2  /* the same iteration, the rest Laplacian coordinates rotated by each
+                         vertex's as-rigid-as-possible rotation of its 1-ring (dend.c) */
 } ElDetail;
 
 typedef enum ElRole {

@@ -163,14 +163,8 @@ ElStatus el_bind(const ElMeshInput *mesh, const ElParams *params, ElBind **r_bin
   int have_topo = 0, symmetric = 0;
   cholmod_sparse *A = NULL, *L = NULL, *K = NULL;
   const int soft = params->constraint == EL_CONSTRAINT_SOFT;
-  const int dend = params->detail == EL_DETAIL_DEND;
+  const int dend = params->detail != EL_DETAIL_NONE; /* DEND or ARAP (dend.c) */
 
-  if (params->detail == EL_DETAIL_ARAP) {
-    st = el_error_set(&e, EL_ERR_UNSUPPORTED,
-                      "the ARAP detail mode is reserved and not implemented in this "
-                      "version; use none (0) or DEND (1)");
-    goto fail;
-  }
   st = el_topology_build(mesh, &topo, &e);
   if (st != EL_OK) {
     goto fail;

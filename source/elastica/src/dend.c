@@ -1,5 +1,6 @@
 /*
- * dend.c - detail-preserving nonlinear deformation (the seed's DEND, IV.2.1.1, (58)-(68)).
+ * dend.c - detail-preserving nonlinear deformation: the seed's DEND (IV.2.1.1, (58)-(68))
+ * and an as-rigid-as-possible variant (ARAP) of its rotation step.
  *
  * Energy: E(d) + lambda_2 s / 2 |L X' - delta_hat|^2 (+ the hard reduction or the soft
  * penalty of the linear case), with X' = X + d, delta = L X the rest Laplacian
@@ -27,6 +28,14 @@
  * delta_hat = |delta| d / |d|; unlike that formula it gives delta_hat = delta bitwise on
  * the rest mesh whatever eps and the Laplacian, so targets at rest reproduce the rest
  * shape exactly. Where |d_i| ~ 0 (collapsed 1-ring) delta_hat_i = delta_i.
+ *
+ * ARAP (detail = EL_DETAIL_ARAP) is the same iteration with another delta_hat: for every
+ * vertex the proper rotation R_i that best maps its rest 1-ring edges (both edges at each
+ * of its corners, unweighted) onto their current images, R_i = argmin sum |e' - R e|^2
+ * (el_best_rotation, the Kabsch step of Sorkine & Alexa's as-rigid-as-possible
+ * deformation), and delta_hat_i = R_i delta_i: the whole rest Laplacian coordinate turns
+ * with the 1-ring, length kept. On the rest mesh R_i = I up to round-off; the zero
+ * right-hand side shortcut below makes targets at rest return the rest shape exactly.
  *
  * Start: the previous deform's result (warm start, with the current targets on hard
  * constraints) or, without one, the linear solution of K (delta_hat = delta). Stop when
@@ -67,6 +76,8 @@ void el_dend_free(ElDend *dd, cholmod_common *cc)
   free(dd->lte);
   free(dd->prev);
   free(dd->warm);
+  free(dd->rest);
+  free(dd->delta);
   if (dd->L) {
     cholmod_l_free_sparse(&dd->L, cc);
   }
@@ -170,12 +181,7 @@ ElStatus el_dend_setup(ElDend *dd, const ElTopology *topo, const double *rest,
   memset(dd, 0, sizeof(*dd));
   *r_K = NULL;
   dd->L = L;
-  if (params->detail == EL_DETAIL_ARAP) {
-    el_dend_free(dd, cc);
-    return el_error_set(err, EL_ERR_UNSUPPORTED,
-                        "the ARAP detail mode is reserved and not implemented in this "
-                        "version; use none (0) or DEND (1)");
-  }
+  dd->arap = params->detail == EL_DETAIL_ARAP;
   const int nv = topo->num_verts, nt = topo->num_tris;
   dd->num_verts = nv;
   dd->num_tris = nt;
@@ -191,8 +197,13 @@ ElStatus el_dend_setup(ElDend *dd, const ElTopology *topo, const double *rest,
   dd->prev = malloc(sizeof(double) * 3 * nvs);
   dd->warm = malloc(sizeof(double) * 3 * nvs);
   dd->bytes = sizeof(int) * (2 * nc + nvs + 1) + sizeof(double) * (nc + 15 * nvs);
+  if (dd->arap) {
+    dd->rest = malloc(sizeof(double) * 3 * nvs);
+    dd->delta = malloc(sizeof(double) * 3 * nvs);
+    dd->bytes += sizeof(double) * 6 * nvs;
+  }
   if (!dd->tris || !dd->corner_start || !dd->corners || !dd->mu || !dd->d0 || !dd->e ||
-      !dd->lte || !dd->prev || !dd->warm) {
+      !dd->lte || !dd->prev || !dd->warm || (dd->arap && (!dd->rest || !dd->delta))) {
     const size_t bytes = dd->bytes;
     el_dend_free(dd, cc);
     return el_error_set(err, EL_ERR_NO_MEMORY,
@@ -212,8 +223,18 @@ ElStatus el_dend_setup(ElDend *dd, const ElTopology *topo, const double *rest,
   }
   for (int v = 0; v < nv; v++) {
     const double delta_v[3] = {dd->e[v], dd->e[nvs + (size_t)v], dd->e[2 * nvs + (size_t)v]};
-    vertex_mu(dd, rest, v, delta_v);
-    cross_sum(dd, rest, v, dd->d0 + 3 * (size_t)v);
+    if (dd->arap) {
+      memcpy(dd->delta + 3 * (size_t)v, delta_v, sizeof(delta_v));
+      memset(dd->d0 + 3 * (size_t)v, 0, sizeof(double) * 3);
+    }
+    else {
+      vertex_mu(dd, rest, v, delta_v);
+      cross_sum(dd, rest, v, dd->d0 + 3 * (size_t)v);
+    }
+  }
+  if (dd->arap) {
+    memcpy(dd->rest, rest, sizeof(double) * 3 * nvs);
+    memset(dd->mu, 0, sizeof(double) * nc); /* unused by ARAP */
   }
 
   /* K = A + lambda_2 s L^T L */
@@ -278,10 +299,46 @@ ElStatus el_dend_setup(ElDend *dd, const ElTopology *topo, const double *rest,
   return EL_OK;
 }
 
+/* ARAP: delta_hat_i = R_i delta_i, R_i the proper rotation that best maps the rest edges of
+ * vertex i's corners onto their current images (el_best_rotation); e = delta_hat - delta. */
+static void arap_correction(ElDend *dd, const double *X)
+{
+  const size_t nvs = (size_t)dd->num_verts;
+  for (size_t v = 0; v < nvs; v++) {
+    double M[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    const double *xv = X + 3 * v, *rv = dd->rest + 3 * v;
+    for (int q = dd->corner_start[v]; q < dd->corner_start[v + 1]; q++) {
+      const int c = dd->corners[q], t = c / 3, k = c % 3;
+      for (int side = 1; side <= 2; side++) {
+        const size_t j = (size_t)dd->tris[3 * t + (k + side) % 3];
+        const double e0[3] = {dd->rest[3 * j] - rv[0], dd->rest[3 * j + 1] - rv[1],
+                              dd->rest[3 * j + 2] - rv[2]};
+        const double e1[3] = {X[3 * j] - xv[0], X[3 * j + 1] - xv[1], X[3 * j + 2] - xv[2]};
+        for (int a = 0; a < 3; a++) {
+          for (int b = 0; b < 3; b++) {
+            M[3 * a + b] += e1[a] * e0[b];
+          }
+        }
+      }
+    }
+    double R[9];
+    el_best_rotation(M, R);
+    const double *d = dd->delta + 3 * v;
+    for (int a = 0; a < 3; a++) {
+      const double rd = R[3 * a] * d[0] + R[3 * a + 1] * d[1] + R[3 * a + 2] * d[2];
+      dd->e[(size_t)a * nvs + v] = rd - d[a];
+    }
+  }
+}
+
 /* e = delta_hat - delta for every vertex (column-major), from the positions X. */
 static void dend_correction(ElDend *dd, const double *X)
 {
   const size_t nvs = (size_t)dd->num_verts;
+  if (dd->arap) {
+    arap_correction(dd, X);
+    return;
+  }
   for (size_t v = 0; v < nvs; v++) {
     double d[3];
     cross_sum(dd, X, (int)v, d);

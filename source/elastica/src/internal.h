@@ -103,4 +103,8 @@ void el_cholmod_start(cholmod_common *cc);
  * EL_ERR_FACTORIZATION with a message "... <what> ..."; returns the status. */
 ElStatus el_cholmod_error(const cholmod_common *cc, ElError *err, const char *what);
 
+/* rotation.c: the proper rotation R (row-major 3 x 3) minimizing sum_k |e'_k - R e_k|^2
+ * given M = sum_k e'_k e_k^T (row-major); the identity where M has rank < 2. */
+void el_best_rotation(const double M[9], double R[9]);
+
 #endif /* ELASTICA_INTERNAL_H */

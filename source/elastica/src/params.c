@@ -95,13 +95,8 @@ ElStatus el_validate_params(const ElParams *params, ElError *err)
   }
   if ((int)params->detail < EL_DETAIL_NONE || (int)params->detail > EL_DETAIL_ARAP) {
     return el_error_set(err, EL_ERR_INVALID_ARGUMENT,
-                        "unknown detail mode %d; use none (0) or DEND (1)",
+                        "unknown detail mode %d; use none (0), DEND (1) or ARAP (2)",
                         (int)params->detail);
-  }
-  if (params->detail == EL_DETAIL_ARAP) {
-    return el_error_set(err, EL_ERR_UNSUPPORTED,
-                        "the ARAP detail mode is reserved and not implemented in this "
-                        "version; use none (0) or DEND (1)");
   }
   if (params->detail_iterations < 1) {
     return el_error_set(err, EL_ERR_INVALID_ARGUMENT,

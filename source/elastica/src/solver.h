@@ -170,6 +170,9 @@ typedef struct ElDend {
   double *lte;        /* 3 * num_verts scratch: L^T e, column-major */
   double *prev;       /* 3 * num_verts previous iterate (interleaved xyz) */
   double *warm;       /* 3 * num_verts result of the previous deform (interleaved) */
+  int arap;           /* delta_hat from per-vertex best rotations instead of mu */
+  double *rest;       /* ARAP: 3 * num_verts rest positions (interleaved) */
+  double *delta;      /* ARAP: 3 * num_verts rest Laplacian coordinates (interleaved) */
   int have_warm;
   double stop_distance; /* detail_tolerance * bbox diagonal */
   int max_outer;

@@ -1,0 +1,130 @@
+/*
+ * rotation.c - el_best_rotation: the rotation R that best maps a set of rest edges onto
+ * their deformed images, R = argmin_R sum_k |e'_k - R e_k|^2 over proper rotations, given
+ * M = sum_k e'_k e_k^T (the Kabsch / orthogonal Procrustes problem).
+ *
+ * With the SVD M = U S V^T (singular values descending), R = U diag(1, 1, det(U V^T)) V^T.
+ * The SVD comes from the symmetric eigen-decomposition M^T M = V S^2 V^T (cyclic Jacobi
+ * rotations, which converge for every symmetric 3 x 3 matrix), u_k = M v_k / s_k for the two
+ * largest singular values, and u_3 = u_1 x u_2. With V made proper (det V = +1), that u_3
+ * is the Kabsch-corrected third column whatever the sign of det M, and it also completes U
+ * when M has rank 2 (the edges of a flat 1-ring are coplanar, so M is rank 2 there). When
+ * the second singular value is not above EL_ROT_RANK_TOL times the first (a collapsed or
+ * degenerate 1-ring) there is no defined rotation and R = I.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <string.h>
+
+#define EL_ROT_RANK_TOL 1.0e-10
+
+/* Eigen-decomposition of the symmetric 3 x 3 matrix A (row-major, overwritten): on return
+ * A's diagonal holds the eigenvalues and the columns of V the eigenvectors. */
+static void jacobi3(double A[9], double V[9])
+{
+  static const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  memcpy(V, I3, sizeof(I3));
+  for (int sweep = 0; sweep < 50; sweep++) {
+    const double off = A[1] * A[1] + A[2] * A[2] + A[5] * A[5];
+    const double diag = A[0] * A[0] + A[4] * A[4] + A[8] * A[8];
+    if (off <= 1e-30 * diag || off == 0.0) {
+      break;
+    }
+    for (int p = 0; p < 2; p++) {
+      for (int q = p + 1; q < 3; q++) {
+        const double apq = A[3 * p + q];
+        if (apq == 0.0) {
+          continue;
+        }
+        const double theta = (A[3 * q + q] - A[3 * p + p]) / (2.0 * apq);
+        const double t = (theta >= 0.0 ? 1.0 : -1.0) /
+                         (fabs(theta) + sqrt(theta * theta + 1.0));
+        const double c = 1.0 / sqrt(t * t + 1.0), s = t * c;
+        /* A <- J^T A J, J the rotation in the (p, q) plane */
+        for (int k = 0; k < 3; k++) {
+          const double akp = A[3 * k + p], akq = A[3 * k + q];
+          A[3 * k + p] = c * akp - s * akq;
+          A[3 * k + q] = s * akp + c * akq;
+        }
+        for (int k = 0; k < 3; k++) {
+          const double apk = A[3 * p + k], aqk = A[3 * q + k];
+          A[3 * p + k] = c * apk - s * aqk;
+          A[3 * q + k] = s * apk + c * aqk;
+        }
+        for (int k = 0; k < 3; k++) {
+          const double vkp = V[3 * k + p], vkq = V[3 * k + q];
+          V[3 * k + p] = c * vkp - s * vkq;
+          V[3 * k + q] = s * vkp + c * vkq;
+        }
+      }
+    }
+  }
+}
+
+void el_best_rotation(const double M[9], double R[9])
+{
+  static const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  double A[9], V[9];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      A[3 * i + j] = M[i] * M[j] + M[3 + i] * M[3 + j] + M[6 + i] * M[6 + j]; /* M^T M */
+    }
+  }
+  jacobi3(A, V);
+  /* order the eigenpairs descending */
+  int idx[3] = {0, 1, 2};
+  for (int a = 0; a < 2; a++) {
+    for (int b = a + 1; b < 3; b++) {
+      if (A[4 * idx[b]] > A[4 * idx[a]]) {
+        const int t = idx[a];
+        idx[a] = idx[b];
+        idx[b] = t;
+      }
+    }
+  }
+  const double s1 = sqrt(fmax(A[4 * idx[0]], 0.0)), s2 = sqrt(fmax(A[4 * idx[1]], 0.0));
+  if (!(s1 > 0.0) || !(s2 > EL_ROT_RANK_TOL * s1) || !isfinite(s1)) {
+    memcpy(R, I3, sizeof(I3));
+    return;
+  }
+  double v[3][3], u[3][3];
+  for (int k = 0; k < 3; k++) {
+    for (int r = 0; r < 3; r++) {
+      v[k][r] = V[3 * r + idx[k]];
+    }
+  }
+  /* proper V: v3 = v1 x v2 */
+  v[2][0] = v[0][1] * v[1][2] - v[0][2] * v[1][1];
+  v[2][1] = v[0][2] * v[1][0] - v[0][0] * v[1][2];
+  v[2][2] = v[0][0] * v[1][1] - v[0][1] * v[1][0];
+  const double sk[2] = {s1, s2};
+  for (int k = 0; k < 2; k++) {
+    for (int r = 0; r < 3; r++) {
+      u[k][r] = (M[3 * r] * v[k][0] + M[3 * r + 1] * v[k][1] + M[3 * r + 2] * v[k][2]) / sk[k];
+    }
+  }
+  /* re-orthonormalize u2 against u1 (round-off when s2 << s1) */
+  const double d12 = u[0][0] * u[1][0] + u[0][1] * u[1][1] + u[0][2] * u[1][2];
+  for (int r = 0; r < 3; r++) {
+    u[1][r] -= d12 * u[0][r];
+  }
+  const double n1 = sqrt(u[0][0] * u[0][0] + u[0][1] * u[0][1] + u[0][2] * u[0][2]);
+  const double n2 = sqrt(u[1][0] * u[1][0] + u[1][1] * u[1][1] + u[1][2] * u[1][2]);
+  if (!(n1 > 0.0) || !(n2 > 0.0)) {
+    memcpy(R, I3, sizeof(I3));
+    return;
+  }
+  for (int r = 0; r < 3; r++) {
+    u[0][r] /= n1;
+    u[1][r] /= n2;
+  }
+  u[2][0] = u[0][1] * u[1][2] - u[0][2] * u[1][1];
+  u[2][1] = u[0][2] * u[1][0] - u[0][0] * u[1][2];
+  u[2][2] = u[0][0] * u[1][1] - u[0][1] * u[1][0];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      R[3 * i + j] = u[0][i] * v[0][j] + u[1][i] * v[1][j] + u[2][i] * v[2][j];
+    }
+  }
+}

@@ -1,0 +1,146 @@
+/*
+ * test_rotation.c - el_best_rotation (rotation.c), the Kabsch step of the ARAP detail mode.
+ *
+ * Asserted: for random rotations Q and random edge sets (3-D spread, coplanar as in a flat
+ * 1-ring, and with noise), R = Q to 1e-12 when e'_k = Q e_k exactly; R is always a proper
+ * rotation (R R^T = I, det R = +1 to 1e-12), also when M = sum e' e^T has det < 0 (a
+ * reflected edge set: the best proper rotation is then not the reflection); with noise, R
+ * is no worse than Q at fitting the edges; M of rank < 2 (collinear or no edges) gives I.
+ */
+#include "internal.h"
+#include "testmesh.h"
+
+#include <stdio.h>
+#include <string.h>
+
+static unsigned g_seed = 12345u;
+static double rnd(void)
+{
+  g_seed = g_seed * 1664525u + 1013904223u;
+  return (double)(g_seed >> 8) / (double)(1u << 24) * 2.0 - 1.0;
+}
+
+static void random_rotation(double Q[9])
+{
+  double q[4] = {rnd(), rnd(), rnd(), rnd()};
+  const double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  for (int k = 0; k < 4; k++) {
+    q[k] /= n;
+  }
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const double R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                       2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                       2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
+  memcpy(Q, R, sizeof(R));
+}
+
+static void mat_vec(const double A[9], const double x[3], double y[3])
+{
+  for (int i = 0; i < 3; i++) {
+    y[i] = A[3 * i] * x[0] + A[3 * i + 1] * x[1] + A[3 * i + 2] * x[2];
+  }
+}
+
+static void accumulate(double M[9], const double ep[3], const double e[3])
+{
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      M[3 * i + j] += ep[i] * e[j];
+    }
+  }
+}
+
+static void check_proper(const double R[9], const char *what)
+{
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      const double d = R[3 * i] * R[3 * j] + R[3 * i + 1] * R[3 * j + 1] +
+                       R[3 * i + 2] * R[3 * j + 2];
+      TM_NEAR(d, i == j ? 1.0 : 0.0, 1e-12);
+    }
+  }
+  const double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+                     R[2] * (R[3] * R[7] - R[4] * R[6]);
+  TM_CHECK(fabs(det - 1.0) < 1e-12, "%s: det %g", what, det);
+}
+
+static double fit_error(const double R[9], double e[][3], double ep[][3], int n)
+{
+  double s = 0.0;
+  for (int k = 0; k < n; k++) {
+    double r[3];
+    mat_vec(R, e[k], r);
+    for (int c = 0; c < 3; c++) {
+      s += (ep[k][c] - r[c]) * (ep[k][c] - r[c]);
+    }
+  }
+  return s;
+}
+
+int main(void)
+{
+  for (int trial = 0; trial < 200; trial++) {
+    double Q[9];
+    random_rotation(Q);
+    const int n = 3 + trial % 6;
+    const int planar = trial % 3 == 1, noisy = trial % 3 == 2;
+    double e[8][3], ep[8][3], M[9] = {0};
+    for (int k = 0; k < n; k++) {
+      e[k][0] = rnd();
+      e[k][1] = rnd();
+      e[k][2] = planar ? 0.0 : rnd();
+      mat_vec(Q, e[k], ep[k]);
+      if (noisy) {
+        for (int c = 0; c < 3; c++) {
+          ep[k][c] += 0.05 * rnd();
+        }
+      }
+      accumulate(M, ep[k], e[k]);
+    }
+    double R[9];
+    el_best_rotation(M, R);
+    check_proper(R, "random");
+    if (!noisy) {
+      for (int i = 0; i < 9; i++) {
+        TM_CHECK(fabs(R[i] - Q[i]) < 1e-12, "trial %d (planar %d): R != Q by %g", trial,
+                 planar, fabs(R[i] - Q[i]));
+      }
+    }
+    else {
+      TM_CHECK(fit_error(R, e, ep, n) <= fit_error(Q, e, ep, n) + 1e-14,
+               "trial %d: R fits worse than Q", trial);
+    }
+  }
+  /* a reflection: e' = -e (det M < 0); R must be proper and fit at least as well as I */
+  {
+    double e[4][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 0.5}}, ep[4][3], M[9] = {0};
+    for (int k = 0; k < 4; k++) {
+      for (int c = 0; c < 3; c++) {
+        ep[k][c] = c == 2 ? -e[k][c] : e[k][c]; /* mirror in z */
+      }
+      accumulate(M, ep[k], e[k]);
+    }
+    double R[9];
+    el_best_rotation(M, R);
+    check_proper(R, "reflection");
+    const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    TM_CHECK(fit_error(R, e, ep, 4) <= fit_error(I3, e, ep, 4) + 1e-12, "reflection fit");
+  }
+  /* rank < 2: collinear edges and no edges give the identity */
+  {
+    double M[9] = {0}, R[9];
+    const double e[3] = {1, 2, 3}, ep[3] = {-2, 1, 3};
+    accumulate(M, ep, e);
+    el_best_rotation(M, R);
+    for (int i = 0; i < 9; i++) {
+      TM_NEAR(R[i], i % 4 == 0 ? 1.0 : 0.0, 0.0);
+    }
+    double Z[9] = {0};
+    el_best_rotation(Z, R);
+    for (int i = 0; i < 9; i++) {
+      TM_NEAR(R[i], i % 4 == 0 ? 1.0 : 0.0, 0.0);
+    }
+  }
+  printf("test_rotation: all checks passed\n");
+  return 0;
+}
