@@ -8,8 +8,8 @@
  *     the condition number of the system: the hard systems of these 108-vertex meshes
  *     measure ratios up to ~1.4e2, the soft ones (whose condition number carries the
  *     penalty lambda = 1e3) up to ~5e3; the measured ratio is printed;
- *  2. no allocation in a deform, checked two ways for CHOLMOD, UMFPACK, GMRES, LSQR and
- *     DEND, double and float API:
+ *  2. no allocation in a deform, checked two ways for CHOLMOD, UMFPACK, GMRES, LSQR, DEND
+ *     and ARAP, double and float API:
  *       a. the handle's cholmod_common: malloc_count, memory_inuse and memory_usage (peak)
  *          are unchanged across deforms (any CHOLMOD allocation would raise the peak or
  *          the count);
@@ -262,6 +262,11 @@ static void test_no_alloc(void)
   check_no_alloc(&p, "DEND UMFPACK");
   p.solver = EL_SOLVER_ITERATIVE;
   check_no_alloc(&p, "DEND GMRES");
+  el_params_default(&p);
+  p.detail = EL_DETAIL_ARAP;
+  check_no_alloc(&p, "ARAP CHOLMOD");
+  p.constraint = EL_CONSTRAINT_SOFT;
+  check_no_alloc(&p, "ARAP soft");
 }
 
 /* ---- 3./4. iteration cap and warm start ------------------------------------------- */
