@@ -39,10 +39,7 @@ ElStatus el_build_curvature(const ElTopology *topo, const double *co, double *r_
     return el_error_set(err, EL_ERR_INVALID_ARGUMENT,
                         "internal error: el_build_curvature called with a NULL argument");
   }
-  ElStatus st = el_mesh_check_area(topo, co, err);
-  if (st != EL_OK) {
-    return st;
-  }
+  /* el_topology_build has checked that a triangle of non-zero area exists */
   const int nv = topo->num_verts;
   /* area, angle sum, term magnitude (nv each), Lvor X and normal (3 nv each) */
   const size_t bytes = 9 * (size_t)nv * sizeof(double);

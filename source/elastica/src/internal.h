@@ -70,8 +70,9 @@ double el_cot(const double a[3], const double b[3]);
 /* Mixed Voronoi area per vertex (Meyer et al. 2003), floored at EL_AREA_FLOOR * mean. */
 #define EL_AREA_FLOOR 1.0e-8
 void el_mixed_area(const ElTopology *topo, const double *co, double *r_area);
-/* EL_ERR_DEGENERATE (err set) when no triangle has a non-zero area, else EL_OK. Called by
- * el_build_laplacian and el_build_curvature (so also by el_build_energy). */
+/* EL_ERR_DEGENERATE (err set) when no used triangle (tri_ok) has a non-zero area, else
+ * EL_OK. Called once, by el_topology_build, so every built topology has one; it reads only
+ * num_tris, tris and tri_ok. */
 ElStatus el_mesh_check_area(const ElTopology *topo, const double *co, ElError *err);
 /* Mean length of the unique edges, 0 if none. */
 double el_mean_edge_length(const ElTopology *topo, const double *co);

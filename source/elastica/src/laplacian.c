@@ -21,7 +21,8 @@
  * COTAN and CONSTANT are symmetric; the others are not in general.
  *
  * Guards (all weights are finite for any finite input):
- *   - the mesh must have a triangle of non-zero area (EL_ERR_DEGENERATE otherwise);
+ *   - the mesh has a triangle of non-zero area (el_topology_build returns
+ *     EL_ERR_DEGENERATE otherwise, via el_mesh_check_area);
  *   - cotangents come from el_cot: clamped to +-EL_COT_MAX, 0 at a zero-length edge;
  *   - zero-length edges: every edge length used as a divisor (FUJIWARA, MEAN_VALUE) is
  *     floored at EDGE_FLOOR times the mean edge length of the mesh; E_i is the sum of
@@ -172,9 +173,7 @@ cholmod_sparse *el_build_laplacian(const ElTopology *topo, const double *co, ElL
                  EL_LAPLACIAN_COUNT - 1);
     return NULL;
   }
-  if (el_mesh_check_area(topo, co, err) != EL_OK) {
-    return NULL;
-  }
+  /* el_topology_build has checked that a triangle of non-zero area exists */
   const int nv = topo->num_verts;
   const int graph = (type == EL_LAPLACIAN_CONSTANT || type == EL_LAPLACIAN_UMBRELLA ||
                      type == EL_LAPLACIAN_FUJIWARA);

@@ -165,31 +165,14 @@ ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError 
     }
     topo.tri_ok[t] = (unsigned char)ok;
   }
-  {
-    /* Nothing to deform without a triangle of non-zero area: say so before the vertex
-     * sets are made (every vertex would be loose). */
-    int any_area = 0;
-    for (int t = 0; t < nt && !any_area; t++) {
-      if (topo.tri_ok[t]) {
-        const int *tv = tris + 3 * t;
-        const double *p0 = co + 3 * (size_t)tv[0], *p1 = co + 3 * (size_t)tv[1],
-                     *p2 = co + 3 * (size_t)tv[2];
-        const double a[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
-        const double b[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
-        const double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2],
-                     cz = a[0] * b[1] - a[1] * b[0];
-        any_area = cx != 0.0 || cy != 0.0 || cz != 0.0;
-      }
-    }
-    if (!any_area) {
-      el_topology_free(&topo);
-      free(parent);
-      free(fill);
-      return el_error_set(err, EL_ERR_DEGENERATE,
-                          "no triangle of the mesh has a non-zero area (all %d are collinear "
-                          "or collapsed); the mesh cannot be deformed",
-                          nt);
-    }
+  /* Nothing to deform without a triangle of non-zero area: say so before the vertex sets
+   * are made (every vertex would be loose). Needs only num_tris, tris and tri_ok. */
+  const ElStatus area_st = el_mesh_check_area(&topo, co, err);
+  if (area_st != EL_OK) {
+    el_topology_free(&topo);
+    free(parent);
+    free(fill);
+    return area_st;
   }
 
   /* Corner CSR (counting sort by vertex; corners stay in increasing order). */
