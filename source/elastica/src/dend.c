@@ -76,7 +76,6 @@ void el_dend_free(ElDend *dd, cholmod_common *cc)
   free(dd->lte);
   free(dd->prev);
   free(dd->warm);
-  free(dd->rest);
   free(dd->delta);
   if (dd->L) {
     cholmod_l_free_sparse(&dd->L, cc);
@@ -190,20 +189,22 @@ ElStatus el_dend_setup(ElDend *dd, const ElTopology *topo, const double *rest,
   dd->tris = malloc(sizeof(int) * nc);
   dd->corner_start = malloc(sizeof(int) * (nvs + 1));
   dd->corners = malloc(sizeof(int) * nc);
-  dd->mu = malloc(sizeof(double) * nc);
-  dd->d0 = malloc(sizeof(double) * 3 * nvs);
+  if (!dd->arap) { /* the cross-product fit: DEND only */
+    dd->mu = malloc(sizeof(double) * nc);
+    dd->d0 = malloc(sizeof(double) * 3 * nvs);
+  }
   dd->e = malloc(sizeof(double) * 3 * nvs);
   dd->lte = malloc(sizeof(double) * 3 * nvs);
   dd->prev = malloc(sizeof(double) * 3 * nvs);
   dd->warm = malloc(sizeof(double) * 3 * nvs);
-  dd->bytes = sizeof(int) * (2 * nc + nvs + 1) + sizeof(double) * (nc + 15 * nvs);
+  /* tris, corner CSR; e, lte, prev, warm (12 nv) and mu + d0 (DEND) or delta (ARAP) */
+  dd->bytes = sizeof(int) * (2 * nc + nvs + 1) + sizeof(double) * 12 * nvs +
+              (dd->arap ? sizeof(double) * 3 * nvs : sizeof(double) * (nc + 3 * nvs));
   if (dd->arap) {
-    dd->rest = malloc(sizeof(double) * 3 * nvs);
     dd->delta = malloc(sizeof(double) * 3 * nvs);
-    dd->bytes += sizeof(double) * 6 * nvs;
   }
-  if (!dd->tris || !dd->corner_start || !dd->corners || !dd->mu || !dd->d0 || !dd->e ||
-      !dd->lte || !dd->prev || !dd->warm || (dd->arap && (!dd->rest || !dd->delta))) {
+  if (!dd->tris || !dd->corner_start || !dd->corners || !dd->e || !dd->lte || !dd->prev ||
+      !dd->warm || (dd->arap ? !dd->delta : (!dd->mu || !dd->d0))) {
     const size_t bytes = dd->bytes;
     el_dend_free(dd, cc);
     return el_error_set(err, EL_ERR_NO_MEMORY,
@@ -225,16 +226,11 @@ ElStatus el_dend_setup(ElDend *dd, const ElTopology *topo, const double *rest,
     const double delta_v[3] = {dd->e[v], dd->e[nvs + (size_t)v], dd->e[2 * nvs + (size_t)v]};
     if (dd->arap) {
       memcpy(dd->delta + 3 * (size_t)v, delta_v, sizeof(delta_v));
-      memset(dd->d0 + 3 * (size_t)v, 0, sizeof(double) * 3);
     }
     else {
       vertex_mu(dd, rest, v, delta_v);
       cross_sum(dd, rest, v, dd->d0 + 3 * (size_t)v);
     }
-  }
-  if (dd->arap) {
-    memcpy(dd->rest, rest, sizeof(double) * 3 * nvs);
-    memset(dd->mu, 0, sizeof(double) * nc); /* unused by ARAP */
   }
 
   /* K = A + lambda_2 s L^T L */
@@ -301,18 +297,18 @@ ElStatus el_dend_setup(ElDend *dd, const ElTopology *topo, const double *rest,
 
 /* ARAP: delta_hat_i = R_i delta_i, R_i the proper rotation that best maps the rest edges of
  * vertex i's corners onto their current images (el_best_rotation); e = delta_hat - delta. */
-static void arap_correction(ElDend *dd, const double *X)
+static void arap_correction(ElDend *dd, const double *rest, const double *X)
 {
   const size_t nvs = (size_t)dd->num_verts;
   for (size_t v = 0; v < nvs; v++) {
     double M[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    const double *xv = X + 3 * v, *rv = dd->rest + 3 * v;
+    const double *xv = X + 3 * v, *rv = rest + 3 * v;
     for (int q = dd->corner_start[v]; q < dd->corner_start[v + 1]; q++) {
       const int c = dd->corners[q], t = c / 3, k = c % 3;
       for (int side = 1; side <= 2; side++) {
         const size_t j = (size_t)dd->tris[3 * t + (k + side) % 3];
-        const double e0[3] = {dd->rest[3 * j] - rv[0], dd->rest[3 * j + 1] - rv[1],
-                              dd->rest[3 * j + 2] - rv[2]};
+        const double e0[3] = {rest[3 * j] - rv[0], rest[3 * j + 1] - rv[1],
+                              rest[3 * j + 2] - rv[2]};
         const double e1[3] = {X[3 * j] - xv[0], X[3 * j + 1] - xv[1], X[3 * j + 2] - xv[2]};
         for (int a = 0; a < 3; a++) {
           for (int b = 0; b < 3; b++) {
@@ -331,12 +327,13 @@ static void arap_correction(ElDend *dd, const double *X)
   }
 }
 
-/* e = delta_hat - delta for every vertex (column-major), from the positions X. */
-static void dend_correction(ElDend *dd, const double *X)
+/* e = delta_hat - delta for every vertex (column-major), from the positions X; rest: the
+ * rest positions (the handle's own copy, ElBind.rest). */
+static void dend_correction(ElDend *dd, const double *rest, const double *X)
 {
   const size_t nvs = (size_t)dd->num_verts;
   if (dd->arap) {
-    arap_correction(dd, X);
+    arap_correction(dd, rest, X);
     return;
   }
   for (size_t v = 0; v < nvs; v++) {
@@ -396,7 +393,7 @@ ElStatus el_dend_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElError
   }
 
   for (int it = 0; it < dd->max_outer; it++) {
-    dend_correction(dd, X);
+    dend_correction(dd, b->rest, X);
     for (int k = 0; k < 3; k++) {
       el_csc_mul_t(dd->L, dd->e + (size_t)k * nvs, dd->lte + (size_t)k * nvs);
     }

@@ -162,8 +162,8 @@ typedef struct ElDend {
   int *tris;          /* copy of the triangles (3 * num_tris) */
   int *corner_start;  /* vertex -> corners CSR (num_verts + 1) */
   int *corners;       /* 3 * num_tris */
-  double *mu;         /* per entry of `corners` */
-  double *d0;         /* 3 * num_verts: sum mu_c cross_c on the rest mesh */
+  double *mu;         /* DEND: per entry of `corners` (NULL for ARAP) */
+  double *d0;         /* DEND: 3 * num_verts, sum mu_c cross_c on the rest mesh */
   cholmod_sparse *L;  /* the Laplacian (owned) */
   double strength;    /* lambda_2 * s, absolute */
   double *e;          /* 3 * num_verts scratch: delta_hat - delta, column-major */
@@ -171,8 +171,8 @@ typedef struct ElDend {
   double *prev;       /* 3 * num_verts previous iterate (interleaved xyz) */
   double *warm;       /* 3 * num_verts result of the previous deform (interleaved) */
   int arap;           /* delta_hat from per-vertex best rotations instead of mu */
-  double *rest;       /* ARAP: 3 * num_verts rest positions (interleaved) */
-  double *delta;      /* ARAP: 3 * num_verts rest Laplacian coordinates (interleaved) */
+  double *delta;      /* ARAP: 3 * num_verts rest Laplacian coordinates (interleaved); the
+                         rest positions are the handle's (ElBind.rest) */
   int have_warm;
   double stop_distance; /* detail_tolerance * bbox diagonal */
   int max_outer;
