@@ -121,6 +121,22 @@ static DiscreteElasticaRuntime *runtime_ensure(DiscreteElasticaModifierData *dem
   return rt;
 }
 
+/* A Bind that failed before the engine was called: drop any handle, keep the reason (shown
+ * again on later evaluations, like the engine's own bind errors) and show it. */
+static void runtime_bind_failed(DiscreteElasticaRuntime *rt,
+                                Object *ob,
+                                ModifierData *md,
+                                const ElError *reason)
+{
+  if (rt->bind) {
+    el_bind_free(rt->bind);
+    rt->bind = NULL;
+  }
+  rt->bind_error = *reason;
+  rt->signature = 0;
+  BKE_modifier_set_error(ob, md, "Bind failed: %s", reason->message);
+}
+
 /** \} */
 
 /* -------------------------------------------------------------------- */
@@ -417,18 +433,9 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
   }
   if (verts_num == 0 || tris_num == 0) {
     if (is_binding && verts_num > 0) {
-      /* Keep the reason after the failed Bind, like the engine's own errors. */
-      DiscreteElasticaRuntime *rt = runtime_ensure(demd, verts_num);
-      if (rt->bind) {
-        el_bind_free(rt->bind);
-        rt->bind = NULL;
-      }
-      rt->bind_error.status = EL_ERR_EMPTY_MESH;
-      BLI_strncpy(rt->bind_error.message,
-                  "The mesh has no faces to deform",
-                  sizeof(rt->bind_error.message));
-      rt->signature = 0;
-      BKE_modifier_set_error(ob, md, "Bind failed: %s", rt->bind_error.message);
+      ElError no_faces = {EL_ERR_EMPTY_MESH, ""};
+      BLI_strncpy(no_faces.message, "The mesh has no faces to deform", sizeof(no_faces.message));
+      runtime_bind_failed(runtime_ensure(demd, verts_num), ob, md, &no_faces);
       return;
     }
     BKE_modifier_set_error(ob, md, "The mesh has no faces to deform");
@@ -439,13 +446,7 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
   ElError roles_err = {EL_OK, ""};
   if (!read_roles(demd, ob, mesh, rt, verts_num, &roles_err)) {
     if (is_binding) {
-      if (rt->bind) {
-        el_bind_free(rt->bind);
-        rt->bind = NULL;
-      }
-      rt->bind_error = roles_err;
-      rt->signature = 0;
-      BKE_modifier_set_error(ob, md, "Bind failed: %s", roles_err.message);
+      runtime_bind_failed(rt, ob, md, &roles_err);
     }
     else {
       BKE_modifier_set_error(ob, md, "%s", roles_err.message);
