@@ -26,6 +26,14 @@ def plane_with_ngon():
     return ob, fixed, handle
 
 
+def check_matches_cli(what, got, ob, fixed, handle, matrix):
+    """The evaluated positions equal the engine's (the CLI's) for the same handle matrix,
+    within 1e-5 relative."""
+    err = rel_err(got, cli_deform(ob, fixed, handle, matrix))
+    print("%s: max relative difference to the CLI %.3g" % (what, err))
+    check(err < 1e-5, "%s: differs from the engine by %.3g" % (what, err))
+
+
 def test_quads_and_ngons_match_engine():
     ob, fixed, handle = plane_with_ngon()
     empty = bpy.data.objects.new("Driver", None)
@@ -39,10 +47,7 @@ def test_quads_and_ngons_match_engine():
     got = evaluated_coords(ob)
     check(md.error_message == "", md.error_message)
     T = empty.matrix_world @ bind_world.inverted()
-    ref = cli_deform(ob, fixed, handle, T)
-    err = rel_err(got, ref)
-    print("quads + n-gon: max relative difference to the CLI %.3g" % err)
-    check(err < 1e-5, "differs from the engine by %.3g" % err)
+    check_matches_cli("quads + n-gon", got, ob, fixed, handle, T)
 
 
 def test_hook_before_drives_handle():
@@ -58,10 +63,7 @@ def test_hook_before_drives_handle():
     hook_ob.location = t
     got = evaluated_coords(ob)
     check(md.error_message == "", md.error_message)
-    ref = cli_deform(ob, fixed, handle, Matrix.Translation(t))
-    err = rel_err(got, ref)
-    print("hook before: max relative difference to the CLI %.3g" % err)
-    check(err < 1e-5, "hook-driven handle differs from the engine by %.3g" % err)
+    check_matches_cli("hook before", got, ob, fixed, handle, Matrix.Translation(t))
 
 
 def test_shape_key_before_drives_handle():
@@ -81,10 +83,7 @@ def test_shape_key_before_drives_handle():
     bpy.context.scene.frame_set(10)
     got = evaluated_coords(ob)
     check(md.error_message == "", md.error_message)
-    ref = cli_deform(ob, fixed, handle, Matrix.Translation(t))
-    err = rel_err(got, ref)
-    print("shape key before: max relative difference to the CLI %.3g" % err)
-    check(err < 1e-5, "shape-key-driven handle differs from the engine by %.3g" % err)
+    check_matches_cli("shape key before", got, ob, fixed, handle, Matrix.Translation(t))
     bpy.context.scene.frame_set(1)
     check(np.abs(evaluated_coords(ob) - coords(ob.data)).max() < 1e-6,
           "back at frame 1 the mesh must rest again")
@@ -115,10 +114,7 @@ def test_armature_before_drives_handle():
     check(md.error_message == "", md.error_message)
     # The armature moves the handle rigidly by the bone's pose relative to its rest pose.
     M = pb.matrix @ pb.bone.matrix_local.inverted()
-    ref = cli_deform(ob, fixed, handle, M)
-    err = rel_err(got, ref)
-    print("armature before: max relative difference to the CLI %.3g" % err)
-    check(err < 1e-5, "armature-driven handle differs from the engine by %.3g" % err)
+    check_matches_cli("armature before", got, ob, fixed, handle, M)
 
 
 def test_subsurf_before_binds_the_subdivided_mesh():
