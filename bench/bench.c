@@ -968,8 +968,8 @@ int main(int argc, char **argv)
            "el_energy_operator %.3f s, 2-ring extraction %.3f s, matvec "
            "check %.1e, A stored nnz %lld of which non-zero %lld, bare A_ff nnz %lld, bare "
            "factor lnz %lld (%s)%s%s; case total %.1f s%s%s\n",
-           g_cases[c].name, r->nt, r->bind_op_s, r->bind_factor_s, r->op_s, r->extract_s, r->matvec_check, r->op_stored_nnz,
-           r->op_found_nnz, r->bare_nnz,
+           g_cases[c].name, r->nt, r->bind_op_s, r->bind_factor_s, r->op_s, r->extract_s,
+           r->matvec_check, r->op_stored_nnz, r->op_found_nnz, r->bare_nnz,
            r->bare_lnnz, r->bare_super ? "supernodal" : "simplicial",
            r->bare_ok ? "" : "; bare: ", r->bare_ok ? "" : r->bare_msg, r->total_s,
            r->conv_ran ? "" : "; convergence run skipped",

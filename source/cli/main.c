@@ -563,7 +563,8 @@ static void print_bind_info(const ElBindInfo *bi, const ElParams *p, double wall
 {
   report("bind: %.6f s (engine %.6f s = operators %.6f s + factor %.6f s): laplacian %s, "
          "energy %s, %s constraints, %s solver%s",
-         wall, bi->bind_seconds, bi->operator_seconds, bi->factor_seconds, enum_name(laplacian_names, p->laplacian),
+         wall, bi->bind_seconds, bi->operator_seconds, bi->factor_seconds,
+         enum_name(laplacian_names, p->laplacian),
          enum_name(energy_names, p->energy), enum_name(constraint_names, p->constraint),
          enum_name(solver_names, p->solver),
          p->detail == EL_DETAIL_DEND ? ", DEND detail" :
