@@ -84,7 +84,7 @@ static void test_topology(const TmMesh *m, int p, int q, const int *d)
   el_topology_free(&topo);
 }
 
-static void test_laplacians(const TmMesh *g, const TmMesh *m, const int *d)
+static void test_laplacians(const TmMesh *g, const TmMesh *m)
 {
   const int n = m->num_verts, ng = g->num_verts;
   for (int type = 0; type < EL_LAPLACIAN_COUNT; type++) {
@@ -102,7 +102,6 @@ static void test_laplacians(const TmMesh *g, const TmMesh *m, const int *d)
         }
       }
     }
-    (void)d;
     el_sparse_free(L);
     el_sparse_free(Lg);
   }
@@ -185,7 +184,7 @@ int main(void)
   int p, q, d[3];
   TmMesh m = with_doubles(&g, &p, &q, d);
   test_topology(&m, p, q, d);
-  test_laplacians(&g, &m, d);
+  test_laplacians(&g, &m);
   test_deform_follows(&g, &m, p, q, d);
   test_all_coincident();
   tm_free(&m);
