@@ -62,7 +62,8 @@ typedef enum ElStatus {
   EL_ERR_FACTORIZATION,      /* CHOLMOD / UMFPACK failed for another reason */
   EL_ERR_SINGULAR,           /* the system matrix is numerically singular */
   EL_ERR_NO_MEMORY,          /* an allocation failed (the message says how much) */
-  EL_ERR_UNSUPPORTED,        /* a combination the engine does not implement */
+  EL_ERR_UNSUPPORTED,        /* kept for the numbering; no longer returned (ARAP, the only
+                                unsupported mode, is implemented) */
   EL_ERR_SIZE_MISMATCH       /* an array does not match the bound mesh */
 } ElStatus;
 
