@@ -114,7 +114,7 @@ def build_scene(verts, faces, kind, frames):
     if kind == "elastica":
         md = ob.modifiers.new("Elastica", "DISCRETE_ELASTICA")
         md.fixed_vertex_group = "Fixed"
-        md.handle_vertex_group = "Handle"
+        md.handles.new().vertex_group = "Handle"
     else:
         md = ob.modifiers.new("Laplacian", "LAPLACIANDEFORM")
         md.vertex_group = "Anchors"

@@ -65,8 +65,9 @@ def build(bind=True):
     bpy.ops.object.modifier_add(type="DISCRETE_ELASTICA")
     md = bar.modifiers[-1]
     md.fixed_vertex_group = "Fixed"
-    md.handle_vertex_group = "Handle"
-    md.handle_object = empty
+    handle = md.handles.new()
+    handle.vertex_group = "Handle"
+    handle.object = empty
     if bind:
         with bpy.context.temp_override(object=bar, active_object=bar):
             bpy.ops.object.discrete_elastica_bind(modifier=md.name)

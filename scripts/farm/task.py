@@ -28,13 +28,12 @@ import numpy as np
 
 T0 = time.perf_counter()
 
-# The names under which the modifier reports, on its evaluated copy, which path the last
-# evaluation took and what it built. Read when present; the log says when they are not (then
-# only the general path exists and the modifier does not say when it factors).
-PATH_PROPERTIES = ("evaluation_path", "last_evaluation_path", "last_path", "is_fast_path")
-FACTORIZED_PROPERTIES = ("is_factorized", "has_factorization", "has_factor", "factor_built",
-                         "built_factor")
-BASIS_PROPERTIES = ("has_basis", "has_fast_path_basis", "is_basis_saved")
+# The names under which the evaluated modifier reports which path the last evaluation took
+# ("FAST": the basis combination; "GENERAL": a solve), whether its system has been factorized
+# in this process, and whether the file holds the fast path's basis.
+PATH_PROPERTIES = ("last_evaluation_path",)
+FACTORIZED_PROPERTIES = ("is_factorized",)
+BASIS_PROPERTIES = ("has_saved_basis",)
 # Identity properties, not reports.
 SKIP_PROPERTIES = {"rna_type", "name", "type", "show_viewport", "show_render", "show_in_editmode",
                    "show_on_cage", "show_expanded", "is_active", "is_override_data",

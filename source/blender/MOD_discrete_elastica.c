@@ -4,19 +4,28 @@
  * \ingroup modifiers
  *
  * Discrete Elastica: surface-based variational deformation (membrane, thin plate, combined and
- * total curvature energies) driven by a Fixed and a Handle vertex group.
+ * total curvature energies, detail-preserving modes) driven by a Fixed vertex group and a list
+ * of handles, each a vertex group moved by an optional object.
  *
- * Bind stores the rest shape in the modifier (saved in the file). The engine (`intern/elastica`)
- * builds the Laplacian and the energy and factorizes the system once; the factorization lives
- * in #ModifierData.runtime (kept across copy-on-write updates by the depsgraph) and is rebuilt
- * from the stored rest shape when first needed after loading a file, or when a setting, the
- * vertex groups or the triangulation change. Every evaluation only re-solves for the current
- * handle positions: the input positions of the handle vertices (so modifiers before this one
- * drive them) moved by the Handle Object's transform relative to its transform at bind; fixed
- * vertices keep their input positions.
+ * Bind stores the rest shape in the modifier (saved in the file) and, for the linear energies
+ * with the direct solver, the engine's fast-path basis (4 float columns per handle, saved in the
+ * file as Mesh Deform saves its weights). The engine (`intern/elastica`) builds the Laplacian
+ * and the energy and factorizes the system once; the engine handle lives in
+ * #ModifierData.runtime (kept across copy-on-write updates by the depsgraph). After loading a
+ * file it is rebuilt from the stored rest shape: with a saved basis without factorizing (the
+ * factor is built when an evaluation first needs the general path), otherwise by binding again.
+ * A change of a setting, of the vertex groups or of the triangulation rebuilds it. Every
+ * evaluation only re-solves for the current handle positions: the input positions of the
+ * handle vertices (so modifiers before this one drive them) moved by their handle object's
+ * transform relative to its transform at bind; fixed vertices keep their input positions.
+ * When nothing before this modifier moved a constrained vertex, the engine combines the basis
+ * instead of solving (the fast path).
  *
  * Every failure shows its message in the panel and leaves the input positions unchanged.
  */
+
+/* The fields of files from before the handle list are checked when such a file is read. */
+#define DNA_DEPRECATED_ALLOW
 
 #include <stdarg.h>
 #include <stdio.h>
@@ -24,6 +33,7 @@
 
 #include "BLI_utildefines.h"
 
+#include "BLI_alloca.h"
 #include "BLI_endian_switch.h"
 #include "BLI_math.h"
 #include "BLI_string.h"
@@ -100,24 +110,76 @@ BLI_STATIC_ASSERT((int)MOD_DELASTICA_DETAIL_NONE == (int)EL_DETAIL_NONE &&
  * \{ */
 
 void MOD_discrete_elastica_handle_matrix_get(const Object *owner,
-                                             const Object *handle,
+                                             const Object *handle_object,
                                              float r_mat[4][4])
 {
   float owner_inv[4][4];
   invert_m4_m4(owner_inv, (float(*)[4])owner->object_to_world);
-  mul_m4_m4m4(r_mat, owner_inv, (float(*)[4])handle->object_to_world);
+  mul_m4_m4m4(r_mat, owner_inv, (float(*)[4])handle_object->object_to_world);
 }
 
-void MOD_discrete_elastica_handle_rest_set(DiscreteElasticaModifierData *demd, const Object *owner)
+void MOD_discrete_elastica_handle_rest_set(DiscreteElasticaHandle *handle, const Object *owner)
 {
-  if (demd->object != NULL && demd->object != owner) {
-    MOD_discrete_elastica_handle_matrix_get(owner, demd->object, demd->bind_handle_mat);
-    demd->flag |= MOD_DELASTICA_HANDLE_MAT_VALID;
+  if (handle->object != NULL && handle->object != owner) {
+    MOD_discrete_elastica_handle_matrix_get(owner, handle->object, handle->bind_mat);
+    handle->flag |= MOD_DELASTICA_HANDLE_MAT_VALID;
   }
   else {
-    unit_m4(demd->bind_handle_mat);
-    demd->flag &= ~MOD_DELASTICA_HANDLE_MAT_VALID;
+    unit_m4(handle->bind_mat);
+    handle->flag &= ~MOD_DELASTICA_HANDLE_MAT_VALID;
   }
+}
+
+void MOD_discrete_elastica_handles_rest_set(DiscreteElasticaModifierData *demd,
+                                            const Object *owner)
+{
+  for (int i = 0; i < demd->handles_num; i++) {
+    MOD_discrete_elastica_handle_rest_set(&demd->handles[i], owner);
+  }
+}
+
+DiscreteElasticaHandle *MOD_discrete_elastica_handle_add(DiscreteElasticaModifierData *demd)
+{
+  DiscreteElasticaHandle *handles = MEM_calloc_arrayN(
+      (size_t)demd->handles_num + 1, sizeof(*handles), "DiscreteElasticaHandle");
+  if (demd->handles != NULL) {
+    memcpy(handles, demd->handles, sizeof(*handles) * (size_t)demd->handles_num);
+    MEM_freeN(demd->handles);
+  }
+  DiscreteElasticaHandle *handle = &handles[demd->handles_num];
+  unit_m4(handle->bind_mat);
+  demd->handles = handles;
+  demd->active_handle_index = demd->handles_num;
+  demd->handles_num++;
+  return handle;
+}
+
+bool MOD_discrete_elastica_handle_remove(DiscreteElasticaModifierData *demd, const int index)
+{
+  if (index < 0 || index >= demd->handles_num) {
+    return false;
+  }
+  memmove(&demd->handles[index],
+          &demd->handles[index + 1],
+          sizeof(*demd->handles) * (size_t)(demd->handles_num - index - 1));
+  demd->handles_num--;
+  if (demd->handles_num == 0) {
+    MEM_SAFE_FREE(demd->handles);
+  }
+  demd->active_handle_index = max_ii(0, min_ii(demd->active_handle_index, demd->handles_num - 1));
+  return true;
+}
+
+void MOD_discrete_elastica_bind_free(DiscreteElasticaModifierData *demd)
+{
+  MEM_SAFE_FREE(demd->bind_coords);
+  MEM_SAFE_FREE(demd->bind_basis);
+  demd->bind_verts_num = 0;
+  demd->bind_tris_num = 0;
+  demd->bind_basis_num = 0;
+  demd->flag &= ~MOD_DELASTICA_BIND;
+  demd->eval_path = MOD_DELASTICA_EVAL_NONE;
+  demd->eval_factorized = 0;
 }
 
 /** \} */
@@ -134,15 +196,17 @@ typedef struct DiscreteElasticaRuntime {
   /** What the handle was built from: a change of any of these rebuilds it. */
   ElParams params;
   int verts_num;
+  int handles_num;
   uint64_t signature;
   /** Status of the last engine bind for this key (shown again without re-binding). */
   ElError bind_error;
-  /** Per-frame buffers, allocated once for `verts_num`. */
+  /** Per-frame buffers, allocated once for `verts_num` and `handles_num`. */
   unsigned char *roles;
   double *weights;
-  /** Which path the last evaluation took (shown in the panel). */
-  ElDeformPath last_path;
-  bool evaluated;
+  /** The handle of each handle vertex (0 for the other vertices). */
+  int *handle_index;
+  /** 12 doubles per handle (at least one): the handles' affine maps. */
+  double *affine;
 } DiscreteElasticaRuntime;
 
 static void runtime_free(DiscreteElasticaRuntime *rt)
@@ -155,6 +219,8 @@ static void runtime_free(DiscreteElasticaRuntime *rt)
   }
   MEM_SAFE_FREE(rt->roles);
   MEM_SAFE_FREE(rt->weights);
+  MEM_SAFE_FREE(rt->handle_index);
+  MEM_SAFE_FREE(rt->affine);
   MEM_freeN(rt);
 }
 
@@ -175,7 +241,17 @@ static DiscreteElasticaRuntime *runtime_ensure(DiscreteElasticaModifierData *dem
     rt->verts_num = verts_num;
     rt->roles = MEM_calloc_arrayN((size_t)verts_num, sizeof(*rt->roles), __func__);
     rt->weights = MEM_calloc_arrayN((size_t)verts_num, sizeof(*rt->weights), __func__);
+    rt->handle_index = MEM_calloc_arrayN((size_t)verts_num, sizeof(*rt->handle_index), __func__);
+    rt->handles_num = -1;
     demd->modifier.runtime = rt;
+  }
+  if (rt->handles_num != demd->handles_num) {
+    /* A new handle list: the key (roles, handle indices) changes too, so the handle is
+     * rebuilt; only the per-handle buffer has to follow. */
+    MEM_SAFE_FREE(rt->affine);
+    rt->affine = MEM_calloc_arrayN(
+        (size_t)max_ii(demd->handles_num, 1) * 12, sizeof(*rt->affine), __func__);
+    rt->handles_num = demd->handles_num;
   }
   return rt;
 }
@@ -218,6 +294,7 @@ static void params_from_modifier(const DiscreteElasticaModifierData *demd, ElPar
   r_params->detail_iterations = demd->detail_iterations;
   r_params->detail_strength = demd->detail_strength;
   r_params->detail_tolerance = demd->detail_tolerance;
+  r_params->rotation_smoothing = demd->rotation_smoothing;
 }
 
 static bool params_equal(const ElParams *a, const ElParams *b)
@@ -228,7 +305,8 @@ static bool params_equal(const ElParams *a, const ElParams *b)
          a->tolerance == b->tolerance && a->max_iterations == b->max_iterations &&
          a->allow_fallback == b->allow_fallback && a->detail == b->detail &&
          a->detail_iterations == b->detail_iterations &&
-         a->detail_strength == b->detail_strength && a->detail_tolerance == b->detail_tolerance;
+         a->detail_strength == b->detail_strength && a->detail_tolerance == b->detail_tolerance &&
+         a->rotation_smoothing == b->rotation_smoothing;
 }
 
 static uint64_t hash_words(uint64_t h, const void *data, size_t len)
@@ -256,10 +334,22 @@ static void set_message(ElError *r_err, const char *format, ...)
   r_err->status = EL_ERR_INVALID_ARGUMENT;
 }
 
+/** The weight of vertex `i` in a vertex group (`index` -1: the group is unset, weight 0). */
+static float group_weight(const MDeformVert *dvert, const int index, const bool invert, int i)
+{
+  if (index == -1) {
+    return 0.0f;
+  }
+  float w = dvert ? BKE_defvert_find_weight(&dvert[i], index) : 0.0f;
+  return invert ? 1.0f - w : w;
+}
+
 /**
- * Reads the vertex groups into `rt->roles` and `rt->weights`.
- * \return false (with the error set on the modifier) when a group is missing or empty or no
- * vertex is constrained.
+ * Reads the vertex groups into `rt->roles`, `rt->weights` and `rt->handle_index`. A vertex
+ * in a handle group is a handle vertex (the handle is what the user moves), of the first
+ * handle in the list whose group holds it.
+ * \return false (with `r_err` set) when a group is unset, missing or empty or no vertex is
+ * constrained.
  */
 static bool read_roles(DiscreteElasticaModifierData *demd,
                        Object *ob,
@@ -269,15 +359,14 @@ static bool read_roles(DiscreteElasticaModifierData *demd,
                        ElError *r_err)
 {
   const bool has_fixed = demd->fixed_grp_name[0] != '\0';
-  const bool has_handle = demd->handle_grp_name[0] != '\0';
 
-  if (!has_fixed && !has_handle) {
-    set_message(r_err, "Set a Fixed or a Handle vertex group");
+  if (!has_fixed && demd->handles_num == 0) {
+    set_message(r_err, "Set a Fixed vertex group or add a handle");
     return false;
   }
 
-  const MDeformVert *dvert_fixed = NULL, *dvert_handle = NULL;
-  int index_fixed = -1, index_handle = -1;
+  const MDeformVert *dvert_fixed = NULL;
+  int index_fixed = -1;
   if (has_fixed) {
     MOD_get_vgroup(ob, mesh, demd->fixed_grp_name, &dvert_fixed, &index_fixed);
     if (index_fixed == -1) {
@@ -285,45 +374,50 @@ static bool read_roles(DiscreteElasticaModifierData *demd,
       return false;
     }
   }
-  if (has_handle) {
-    MOD_get_vgroup(ob, mesh, demd->handle_grp_name, &dvert_handle, &index_handle);
-    if (index_handle == -1) {
-      set_message(r_err, "Handle vertex group '%s' not found", demd->handle_grp_name);
+  /* One group lookup per handle; the per-vertex loop below then only reads weights. */
+  const MDeformVert *dvert_handle = NULL;
+  int *index_handle = BLI_array_alloca(index_handle, (size_t)max_ii(demd->handles_num, 1));
+  int *handle_verts_num = BLI_array_alloca(handle_verts_num, (size_t)max_ii(demd->handles_num, 1));
+  for (int h = 0; h < demd->handles_num; h++) {
+    const DiscreteElasticaHandle *handle = &demd->handles[h];
+    if (handle->vgroup_name[0] == '\0') {
+      set_message(r_err, "Handle %d has no vertex group: set one or remove the handle", h + 1);
+      return false;
+    }
+    handle_verts_num[h] = 0;
+    MOD_get_vgroup(ob, mesh, handle->vgroup_name, &dvert_handle, &index_handle[h]);
+    if (index_handle[h] == -1) {
+      set_message(r_err, "Handle vertex group '%s' not found", handle->vgroup_name);
       return false;
     }
   }
   const bool invert_fixed = (demd->flag & MOD_DELASTICA_INVERT_FIXED) != 0;
-  const bool invert_handle = (demd->flag & MOD_DELASTICA_INVERT_HANDLE) != 0;
 
-  int fixed_num = 0, handle_num = 0;
+  int fixed_num = 0;
   for (int i = 0; i < verts_num; i++) {
-    float w_fixed = 0.0f, w_handle = 0.0f;
-    if (has_fixed) {
-      w_fixed = dvert_fixed ? BKE_defvert_find_weight(&dvert_fixed[i], index_fixed) : 0.0f;
-      if (invert_fixed) {
-        w_fixed = 1.0f - w_fixed;
+    rt->roles[i] = EL_ROLE_FREE;
+    rt->weights[i] = 0.0;
+    rt->handle_index[i] = 0;
+    for (int h = 0; h < demd->handles_num; h++) {
+      const float w = group_weight(dvert_handle,
+                                   index_handle[h],
+                                   (demd->handles[h].flag & MOD_DELASTICA_HANDLE_INVERT) != 0,
+                                   i);
+      if (w > 0.0f) {
+        rt->roles[i] = EL_ROLE_HANDLE;
+        rt->weights[i] = min_ff(w, 1.0f);
+        rt->handle_index[i] = h;
+        handle_verts_num[h]++;
+        break;
       }
     }
-    if (has_handle) {
-      w_handle = dvert_handle ? BKE_defvert_find_weight(&dvert_handle[i], index_handle) : 0.0f;
-      if (invert_handle) {
-        w_handle = 1.0f - w_handle;
+    if (rt->roles[i] == EL_ROLE_FREE) {
+      const float w = group_weight(dvert_fixed, index_fixed, invert_fixed, i);
+      if (w > 0.0f) {
+        rt->roles[i] = EL_ROLE_FIXED;
+        rt->weights[i] = min_ff(w, 1.0f);
+        fixed_num++;
       }
-    }
-    /* A vertex in both groups is a handle: the handle is what the user moves. */
-    if (w_handle > 0.0f) {
-      rt->roles[i] = EL_ROLE_HANDLE;
-      rt->weights[i] = min_ff(w_handle, 1.0f);
-      handle_num++;
-    }
-    else if (w_fixed > 0.0f) {
-      rt->roles[i] = EL_ROLE_FIXED;
-      rt->weights[i] = min_ff(w_fixed, 1.0f);
-      fixed_num++;
-    }
-    else {
-      rt->roles[i] = EL_ROLE_FREE;
-      rt->weights[i] = 0.0;
     }
   }
 
@@ -331,9 +425,15 @@ static bool read_roles(DiscreteElasticaModifierData *demd,
     set_message(r_err, "Fixed vertex group '%s' is empty", demd->fixed_grp_name);
     return false;
   }
-  if (has_handle && handle_num == 0) {
-    set_message(r_err, "Handle vertex group '%s' is empty", demd->handle_grp_name);
-    return false;
+  for (int h = 0; h < demd->handles_num; h++) {
+    if (handle_verts_num[h] == 0) {
+      set_message(r_err,
+                  demd->handles_num == 1 ? "Handle vertex group '%s' is empty" :
+                                           "Handle vertex group '%s' is empty (or all its "
+                                           "vertices are in handles above it)",
+                  demd->handles[h].vgroup_name);
+      return false;
+    }
   }
   return true;
 }
@@ -354,6 +454,8 @@ static uint64_t compute_signature(const DiscreteElasticaRuntime *rt,
   uint64_t h = 14695981039346656037ULL;
   h = hash_words(h, rest_cos, sizeof(float[3]) * (size_t)verts_num);
   h = hash_words(h, rt->roles, (size_t)verts_num);
+  h = hash_words(h, rt->handle_index, sizeof(int) * (size_t)verts_num);
+  h = hash_words(h, &rt->handles_num, sizeof(rt->handles_num));
   if (params->constraint == EL_CONSTRAINT_SOFT) {
     /* Only the soft penalty depends on the weights; hard constraints use them in the targets. */
     h = hash_words(h, rt->weights, sizeof(double) * (size_t)verts_num);
@@ -367,16 +469,22 @@ static uint64_t compute_signature(const DiscreteElasticaRuntime *rt,
 }
 
 /**
- * Builds the engine handle for the rest shape `rest_cos` and the current roles.
+ * Builds the engine handle for the rest shape `rest_cos` and the current roles. With a saved
+ * basis (`basis`, `basis_num` floats) that belongs to this mesh and these settings, imports it
+ * instead: the fast path works at once and the factorization waits until the general path is
+ * first needed. A basis the engine refuses (another mesh, other groups or settings) is ignored.
+ * \return true when the basis was imported.
  * Allocates temporary arrays (this is the bind path, not the per-frame path).
  */
-static void runtime_bind(DiscreteElasticaRuntime *rt,
+static bool runtime_bind(DiscreteElasticaRuntime *rt,
                          const ElParams *params,
                          const float (*rest_cos)[3],
                          const MLoopTri *looptris,
                          const MLoop *loops,
                          const int tris_num,
-                         const int verts_num)
+                         const int verts_num,
+                         const float *basis,
+                         const int basis_num)
 {
   if (rt->bind) {
     el_bind_free(rt->bind);
@@ -402,13 +510,25 @@ static void runtime_bind(DiscreteElasticaRuntime *rt,
       .tris = tris,
       .roles = rt->roles,
       .weights = rt->weights,
+      .handle_index = rt->handles_num > 0 ? rt->handle_index : NULL,
+      .num_handles = rt->handles_num,
   };
   memset(&rt->bind_error, 0, sizeof(rt->bind_error));
-  el_bind(&input, params, &rt->bind, &rt->bind_error);
+  bool imported = false;
+  if (basis != NULL && basis_num > 0 && params->detail == EL_DETAIL_NONE &&
+      params->solver == EL_SOLVER_DIRECT) {
+    ElError import_err;
+    imported = el_bind_import(&input, params, basis, (size_t)basis_num, &rt->bind, &import_err) ==
+               EL_OK;
+  }
+  if (!imported) {
+    el_bind(&input, params, &rt->bind, &rt->bind_error);
+  }
   rt->params = *params;
 
   MEM_freeN(co);
   MEM_freeN(tris);
+  return imported;
 }
 
 /** \} */
@@ -417,20 +537,20 @@ static void runtime_bind(DiscreteElasticaRuntime *rt,
 /** \name Evaluation
  * \{ */
 
-/** Handle transform in the owner's object space: current relative matrix times the inverse
- * of the one at bind. */
-static void handle_transform_get(const DiscreteElasticaModifierData *demd,
+/** A handle's transform in the owner's object space: its object's current relative matrix
+ * times the inverse of the one at bind (identity without an object). */
+static void handle_transform_get(const DiscreteElasticaHandle *handle,
                                  const Object *ob,
                                  float r_mat[4][4])
 {
   unit_m4(r_mat);
-  if (demd->object == NULL) {
+  if (handle->object == NULL) {
     return;
   }
   float cur[4][4], bind_inv[4][4];
-  MOD_discrete_elastica_handle_matrix_get(ob, demd->object, cur);
-  if (demd->flag & MOD_DELASTICA_HANDLE_MAT_VALID) {
-    if (!invert_m4_m4(bind_inv, (float(*)[4])demd->bind_handle_mat)) {
+  MOD_discrete_elastica_handle_matrix_get(ob, handle->object, cur);
+  if (handle->flag & MOD_DELASTICA_HANDLE_MAT_VALID) {
+    if (!invert_m4_m4(bind_inv, (float(*)[4])handle->bind_mat)) {
       unit_m4(bind_inv);
     }
     mul_m4_m4m4(r_mat, cur, bind_inv);
@@ -441,12 +561,70 @@ static void handle_transform_get(const DiscreteElasticaModifierData *demd,
 }
 
 /**
+ * Stores the engine handle's fast-path basis (or none, when the settings have no fast path)
+ * in `demd` and, when given, in the original modifier `demd_orig`, so that saving the file
+ * saves it.
+ */
+static void basis_store(DiscreteElasticaModifierData *demd,
+                        DiscreteElasticaModifierData *demd_orig,
+                        const ElBind *bind)
+{
+  MEM_SAFE_FREE(demd->bind_basis);
+  demd->bind_basis_num = 0;
+  const size_t size = el_basis_size(bind);
+  if (size > 0 && size <= INT_MAX) {
+    float *basis = MEM_malloc_arrayN(size, sizeof(float), "DiscreteElastica bind_basis");
+    ElError err;
+    if (el_basis_export(bind, basis, size, &err) == EL_OK) {
+      demd->bind_basis = basis;
+      demd->bind_basis_num = (int)size;
+    }
+    else {
+      MEM_freeN(basis);
+    }
+  }
+  if (demd_orig != NULL && demd_orig != demd) {
+    MEM_SAFE_FREE(demd_orig->bind_basis);
+    demd_orig->bind_basis = demd->bind_basis ? MEM_dupallocN(demd->bind_basis) : NULL;
+    demd_orig->bind_basis_num = demd->bind_basis_num;
+  }
+}
+
+/**
+ * What the last evaluation did, for the panel and the RNA: in the evaluated modifier and,
+ * from the active depsgraph, in the original one (runtime fields, not saved).
+ */
+static void eval_report(DiscreteElasticaModifierData *demd,
+                        const ModifierEvalContext *ctx,
+                        const char path,
+                        const char factorized)
+{
+  demd->eval_path = path;
+  demd->eval_factorized = factorized;
+  if (DEG_is_active(ctx->depsgraph)) {
+    DiscreteElasticaModifierData *demd_orig = (DiscreteElasticaModifierData *)
+        BKE_modifier_get_original(ctx->object, &demd->modifier);
+    if (demd_orig != NULL && demd_orig != demd) {
+      demd_orig->eval_path = path;
+      demd_orig->eval_factorized = factorized;
+    }
+  }
+}
+
+static char bind_is_factorized(const ElBind *bind)
+{
+  ElBindInfo info;
+  return bind != NULL && el_bind_info(bind, &info) == EL_OK && info.factorized &&
+         !info.factor_deferred;
+}
+
+/**
  * The Bind step (the operator forced this evaluation): the current input is the rest shape.
- * Builds the engine handle and stores the rest shape in the evaluated and the original
- * modifier. Nothing moves at bind.
+ * Builds the engine handle and stores the rest shape and the basis in the evaluated and the
+ * original modifier. Nothing moves at bind.
  */
 static void bind_store(DiscreteElasticaModifierData *demd,
-                       Object *ob,
+                       const ModifierEvalContext *ctx,
                        DiscreteElasticaRuntime *rt,
                        const ElParams *params,
                        const float (*vertexCos)[3],
@@ -457,7 +635,8 @@ static void bind_store(DiscreteElasticaModifierData *demd,
                        const uint64_t signature)
 {
   ModifierData *md = &demd->modifier;
-  runtime_bind(rt, params, vertexCos, looptris, loops, tris_num, verts_num);
+  Object *ob = ctx->object;
+  runtime_bind(rt, params, vertexCos, looptris, loops, tris_num, verts_num, NULL, 0);
   rt->signature = signature;
   if (rt->bind == NULL) {
     BKE_modifier_set_error(ob, md, "Bind failed: %s", rt->bind_error.message);
@@ -476,6 +655,8 @@ static void bind_store(DiscreteElasticaModifierData *demd,
     demd_orig->bind_verts_num = verts_num;
     demd_orig->bind_tris_num = tris_num;
   }
+  basis_store(demd, demd_orig, rt->bind);
+  eval_report(demd, ctx, MOD_DELASTICA_EVAL_NONE, bind_is_factorized(rt->bind));
 }
 
 /**
@@ -519,6 +700,10 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
 {
   ModifierData *md = &demd->modifier;
   Object *ob = ctx->object;
+
+  /* Until an evaluation succeeds: no path (every early return below is an error). */
+  const DiscreteElasticaRuntime *rt_prev = (const DiscreteElasticaRuntime *)md->runtime;
+  eval_report(demd, ctx, MOD_DELASTICA_EVAL_NONE, rt_prev ? bind_is_factorized(rt_prev->bind) : 0);
 
   if (!(demd->flag & MOD_DELASTICA_BIND) && demd->bind_coords == NULL) {
     unbound_report(demd, ob, verts_num);
@@ -582,7 +767,7 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
       rt, &params, rest_cos, looptris, loops, tris_num, verts_num);
 
   if (is_binding) {
-    bind_store(demd, ob, rt, &params, rest_cos, looptris, loops, tris_num, verts_num, signature);
+    bind_store(demd, ctx, rt, &params, rest_cos, looptris, loops, tris_num, verts_num, signature);
     return;
   }
 
@@ -590,32 +775,54 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
    * failed bind is not retried until the key changes: its error is shown again. */
   const bool key_changed = rt->signature != signature || !params_equal(&rt->params, &params);
   if (key_changed || (rt->bind == NULL && rt->bind_error.status == EL_OK)) {
-    runtime_bind(rt, &params, rest_cos, looptris, loops, tris_num, verts_num);
+    const bool imported = runtime_bind(rt,
+                                       &params,
+                                       rest_cos,
+                                       looptris,
+                                       loops,
+                                       tris_num,
+                                       verts_num,
+                                       demd->bind_basis,
+                                       demd->bind_basis_num);
     rt->signature = signature;
+    if (!imported && rt->bind != NULL && DEG_is_active(ctx->depsgraph)) {
+      /* Bound anew (the settings or groups changed since the bind, or the file's basis was
+       * of other ones): the basis the file saves follows. */
+      basis_store(
+          demd, (DiscreteElasticaModifierData *)BKE_modifier_get_original(ob, md), rt->bind);
+    }
   }
   if (rt->bind == NULL) {
     BKE_modifier_set_error(ob, md, "%s", rt->bind_error.message);
     return;
   }
 
-  /* Fixed vertices keep their input, handle vertices follow the Handle Object (blended by
+  /* Fixed vertices keep their input, handle vertices follow their handle's object (blended by
    * their weight under hard constraints). When the constrained inputs are at their bind-time
    * positions (nothing before this modifier moved them) the engine combines its precomputed
    * basis instead of solving. */
-  float mat[4][4];
-  double affine[12];
-  handle_transform_get(demd, ob, mat);
-  handle_affine_from_matrix(mat, affine);
+  for (int h = 0; h < demd->handles_num; h++) {
+    float mat[4][4];
+    handle_transform_get(&demd->handles[h], ob, mat);
+    handle_affine_from_matrix(mat, &rt->affine[12 * h]);
+  }
+  if (demd->handles_num == 0) {
+    float mat[4][4];
+    unit_m4(mat);
+    handle_affine_from_matrix(mat, rt->affine);
+  }
 
   ElError err;
   ElDeformInfo info;
-  if (el_deform_handles(rt->bind, &vertexCos[0][0], affine, &vertexCos[0][0], &info, &err) !=
+  if (el_deform_handles(rt->bind, &vertexCos[0][0], rt->affine, &vertexCos[0][0], &info, &err) !=
       EL_OK) {
     BKE_modifier_set_error(ob, md, "%s", err.message);
     return;
   }
-  rt->last_path = info.path;
-  rt->evaluated = true;
+  eval_report(demd,
+              ctx,
+              info.path == EL_PATH_FAST ? MOD_DELASTICA_EVAL_FAST : MOD_DELASTICA_EVAL_GENERAL,
+              bind_is_factorized(rt->bind));
   if (!info.converged) {
     BKE_modifier_set_warning(ob,
                              md,
@@ -701,15 +908,17 @@ static void copyData(const ModifierData *md, ModifierData *target, const int fla
 
   BKE_modifier_copydata_generic(md, target, flag);
 
+  tdemd->handles = MEM_dupallocN(demd->handles);
   tdemd->bind_coords = MEM_dupallocN(demd->bind_coords);
+  tdemd->bind_basis = MEM_dupallocN(demd->bind_basis);
 }
 
 static void freeData(ModifierData *md)
 {
   DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
-  MEM_SAFE_FREE(demd->bind_coords);
-  demd->bind_verts_num = 0;
-  demd->bind_tris_num = 0;
+  MOD_discrete_elastica_bind_free(demd);
+  MEM_SAFE_FREE(demd->handles);
+  demd->handles_num = 0;
   freeRuntimeData(md->runtime);
   md->runtime = NULL;
 }
@@ -726,7 +935,7 @@ static void requiredDataMask(ModifierData *md, CustomData_MeshMasks *r_cddata_ma
 {
   DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
 
-  if (demd->fixed_grp_name[0] != '\0' || demd->handle_grp_name[0] != '\0') {
+  if (demd->fixed_grp_name[0] != '\0' || demd->handles_num > 0) {
     r_cddata_masks->vmask |= CD_MASK_MDEFORMVERT;
   }
 }
@@ -735,16 +944,28 @@ static void foreachIDLink(ModifierData *md, Object *ob, IDWalkFunc walk, void *u
 {
   DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
 
+  for (int i = 0; i < demd->handles_num; i++) {
+    walk(userData, ob, (ID **)&demd->handles[i].object, IDWALK_CB_NOP);
+  }
+  /* NULL after versioning moved it to the first handle; walked so that it is never left as a
+   * file address. */
   walk(userData, ob, (ID **)&demd->object, IDWALK_CB_NOP);
 }
 
 static void updateDepsgraph(ModifierData *md, const ModifierUpdateDepsgraphContext *ctx)
 {
   DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
-  if (demd->object != NULL) {
-    DEG_add_object_relation(
-        ctx->node, demd->object, DEG_OB_COMP_TRANSFORM, "Discrete Elastica Modifier");
-    /* The handle transform is relative to the owner's transform. */
+  bool has_object = false;
+  for (int i = 0; i < demd->handles_num; i++) {
+    Object *handle_object = demd->handles[i].object;
+    if (handle_object != NULL) {
+      DEG_add_object_relation(
+          ctx->node, handle_object, DEG_OB_COMP_TRANSFORM, "Discrete Elastica Modifier");
+      has_object = true;
+    }
+  }
+  if (has_object) {
+    /* The handle transforms are relative to the owner's transform. */
     DEG_add_depends_on_transform_relation(ctx->node, "Discrete Elastica Modifier");
   }
 }
@@ -756,8 +977,8 @@ static void updateDepsgraph(ModifierData *md, const ModifierUpdateDepsgraphConte
  * \{ */
 
 #ifdef WITH_MOD_DISCRETE_ELASTICA
-/* One line on what the bind built, read from the evaluated modifier's engine handle (the
- * panel only shows it when an evaluation has happened). */
+/* What the bind built, read from the evaluated modifier's engine handle (the panel only shows
+ * it when an evaluation has happened), and what the last evaluation did. */
 static void draw_bind_info(const bContext *C,
                            uiLayout *layout,
                            PointerRNA *ob_ptr,
@@ -776,28 +997,87 @@ static void draw_bind_info(const bContext *C,
   if (rt == NULL || rt->bind == NULL || el_bind_info(rt->bind, &info) != EL_OK) {
     return;
   }
-  const char *solver = info.factorized ? (info.used_cholmod ? IFACE_("Cholesky") : IFACE_("LU")) :
-                                         IFACE_("Iterative");
+  uiLayout *col = uiLayoutColumn(layout, true);
   char text[256];
   BLI_snprintf(text,
                sizeof(text),
-               IFACE_("%d vertices, %d free, %s%s, %.1f MB, bound in %.2f s"),
+               IFACE_("%d vertices, %d free, %d handle(s), bound in %.2f s"),
                info.num_verts,
                info.num_free,
-               solver,
-               info.fell_back ? IFACE_(" (fallback)") : "",
-               (double)info.memory_bytes / (1024.0 * 1024.0),
+               info.num_handles,
                info.bind_seconds);
-  uiItemL(layout, text, ICON_INFO);
-  if (rt->evaluated) {
-    uiItemL(layout,
-            rt->last_path == EL_PATH_FAST ?
-                IFACE_("Last evaluation: fast path (basis combination, no solve)") :
-                IFACE_("Last evaluation: general path (solve)"),
-            ICON_NONE);
+  uiItemL(col, text, ICON_INFO);
+  const bool factorized = RNA_boolean_get(ptr, "is_factorized");
+  if (factorized) {
+    const char *solver = info.used_cholmod ? IFACE_("Cholesky") : IFACE_("LU");
+    BLI_snprintf(text,
+                 sizeof(text),
+                 IFACE_("Factorized: %s%s, %.1f MB"),
+                 solver,
+                 info.fell_back ? IFACE_(" (fallback)") : "",
+                 (double)info.memory_bytes / (1024.0 * 1024.0));
+  }
+  else {
+    BLI_strncpy(text,
+                info.factor_deferred ? IFACE_("Not factorized: built when first needed") :
+                                       (info.fell_back ? IFACE_("Iterative (fallback)") :
+                                                         IFACE_("Iterative, no factorization")),
+                sizeof(text));
+  }
+  uiItemL(col, text, ICON_NONE);
+  if (info.has_basis) {
+    BLI_snprintf(text,
+                 sizeof(text),
+                 IFACE_("Fast path basis: %.1f MB, saved in the file"),
+                 (double)info.basis_bytes / (1024.0 * 1024.0));
+    uiItemL(col, text, ICON_NONE);
+  }
+  switch (RNA_enum_get(ptr, "last_evaluation_path")) {
+    case MOD_DELASTICA_EVAL_FAST:
+      uiItemL(col, IFACE_("Last evaluation: fast path (basis combination, no solve)"), ICON_NONE);
+      break;
+    case MOD_DELASTICA_EVAL_GENERAL:
+      uiItemL(col, IFACE_("Last evaluation: general path (solve)"), ICON_NONE);
+      break;
   }
 }
 #endif
+
+/* The handle list, as Blender's own lists: a UI list with add and remove buttons, the active
+ * handle's settings below it. */
+static void draw_handles(const bContext *C, uiLayout *layout, PointerRNA *ob_ptr, PointerRNA *ptr)
+{
+  uiLayout *row = uiLayoutRow(layout, false);
+  uiLayoutSetPropSep(row, false);
+  uiTemplateList(row,
+                 (bContext *)C,
+                 "UI_UL_list",
+                 "discrete_elastica_handles",
+                 ptr,
+                 "handles",
+                 ptr,
+                 "active_handle_index",
+                 NULL,
+                 3,
+                 8,
+                 UILST_LAYOUT_DEFAULT,
+                 1,
+                 UI_TEMPLATE_LIST_FLAG_NONE);
+  uiLayout *col = uiLayoutColumn(row, true);
+  uiItemO(col, "", ICON_ADD, "OBJECT_OT_discrete_elastica_handle_add");
+  uiItemO(col, "", ICON_REMOVE, "OBJECT_OT_discrete_elastica_handle_remove");
+
+  DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)ptr->data;
+  const int active = demd->active_handle_index;
+  if (active >= 0 && active < demd->handles_num) {
+    PointerRNA handle_ptr;
+    RNA_pointer_create(
+        ptr->owner_id, &RNA_DiscreteElasticaHandle, &demd->handles[active], &handle_ptr);
+    modifier_vgroup_ui(
+        layout, &handle_ptr, ob_ptr, "vertex_group", "invert_vertex_group", IFACE_("Group"));
+    uiItemR(layout, &handle_ptr, "object", 0, NULL, ICON_NONE);
+  }
+}
 
 static void panel_draw(const bContext *C, Panel *panel)
 {
@@ -809,7 +1089,7 @@ static void panel_draw(const bContext *C, Panel *panel)
 
   const bool is_bound = RNA_boolean_get(ptr, "is_bound");
   const bool has_group = RNA_string_length(ptr, "fixed_vertex_group") != 0 ||
-                         RNA_string_length(ptr, "handle_vertex_group") != 0;
+                         RNA_collection_length(ptr, "handles") != 0;
 
   uiLayoutSetPropSep(layout, true);
 
@@ -819,9 +1099,9 @@ static void panel_draw(const bContext *C, Panel *panel)
 
   modifier_vgroup_ui(
       layout, ptr, &ob_ptr, "fixed_vertex_group", "invert_fixed_vertex_group", IFACE_("Fixed"));
-  modifier_vgroup_ui(
-      layout, ptr, &ob_ptr, "handle_vertex_group", "invert_handle_vertex_group", IFACE_("Handle"));
-  uiItemR(layout, ptr, "handle_object", 0, NULL, ICON_NONE);
+
+  uiItemL(layout, IFACE_("Handles"), ICON_NONE);
+  draw_handles(C, layout, &ob_ptr, ptr);
 
   uiItemS(layout);
 
@@ -850,8 +1130,6 @@ static void panel_draw(const bContext *C, Panel *panel)
   if (is_bound) {
     draw_bind_info(C, layout, &ob_ptr, ptr);
   }
-#else
-  UNUSED_VARS(C);
 #endif
 
   modifier_panel_end(layout, ptr);
@@ -901,6 +1179,10 @@ static void detail_panel_draw(const bContext *UNUSED(C), Panel *panel)
   uiLayout *sub = uiLayoutColumn(col, true);
   uiLayoutSetActive(sub, detail == MOD_DELASTICA_DETAIL_DEND);
   uiItemR(sub, ptr, "detail_strength", 0, IFACE_("Strength"), ICON_NONE);
+  /* Only Smoothed Rotations pulls neighboring rotations together. */
+  if (detail == MOD_DELASTICA_DETAIL_SR_ARAP) {
+    uiItemR(col, ptr, "rotation_smoothing", 0, NULL, ICON_NONE);
+  }
 }
 
 static void panelRegister(ARegionType *region_type)
@@ -935,14 +1217,25 @@ static void blendWrite(BlendWriter *writer, const ID *id_owner, const ModifierDa
       demd.bind_verts_num = 0;
       demd.bind_tris_num = 0;
       demd.bind_coords = NULL;
+      demd.bind_basis_num = 0;
+      demd.bind_basis = NULL;
       demd.flag &= ~MOD_DELASTICA_BIND;
     }
   }
+  /* What the last evaluation did is not saved. */
+  demd.eval_path = MOD_DELASTICA_EVAL_NONE;
+  demd.eval_factorized = 0;
 
   BLO_write_struct_at_address(writer, DiscreteElasticaModifierData, md, &demd);
 
+  if (demd.handles != NULL) {
+    BLO_write_struct_array(writer, DiscreteElasticaHandle, demd.handles_num, demd.handles);
+  }
   if (demd.bind_coords != NULL) {
     BLO_write_float3_array(writer, demd.bind_verts_num, demd.bind_coords);
+  }
+  if (demd.bind_basis != NULL) {
+    BLO_write_float_array(writer, demd.bind_basis_num, demd.bind_basis);
   }
 }
 
@@ -993,6 +1286,7 @@ static bool settings_validate(DiscreteElasticaModifierData *demd)
       {"tolerance", &demd->tolerance},
       {"detail_strength", &demd->detail_strength},
       {"detail_tolerance", &demd->detail_tolerance},
+      {"rotation_smoothing", &demd->rotation_smoothing},
   };
   for (int i = 0; i < ARRAY_SIZE(floats); i++) {
     float min, max;
@@ -1034,52 +1328,137 @@ static bool matrix_is_finite(const float mat[4][4])
   return true;
 }
 
+/** Most handles a file may hold (the engine's limit): a larger count is damage. */
+#define DELASTICA_HANDLES_MAX 4096
+
 /**
- * Reads the bind data and checks it before any use: the rest coordinates' block has exactly
- * the length its count asks for (checked before the byte swap of a file of the other
- * endianness), the counts agree with each other, the stored matrix is finite and every setting
- * is within its RNA range. Damaged bind data is dropped: the modifier is then unbound, passes
- * the mesh through and its panel asks to bind again.
+ * Reads the handle list and checks it: the block holds exactly `handles_num` handles (a block
+ * of a file written with another handle layout has been converted to this one by the reader,
+ * with its real count), every vertex group name ends within its field, every stored matrix is
+ * finite and the active index is in the list. On a mismatch the handles the block really holds
+ * are kept.
+ * \return false when something was damaged (the bind is then dropped).
+ */
+static bool handles_read(BlendDataReader *reader, DiscreteElasticaModifierData *demd)
+{
+  BLO_read_data_address(reader, &demd->handles);
+  bool valid = true;
+  int held = 0;
+  if (demd->handles != NULL) {
+    held = (int)min_zz(MEM_allocN_len(demd->handles) / sizeof(DiscreteElasticaHandle),
+                       DELASTICA_HANDLES_MAX);
+  }
+  if (demd->handles_num != held) {
+    valid = false;
+    demd->handles_num = held;
+  }
+  if (demd->handles_num == 0) {
+    MEM_SAFE_FREE(demd->handles);
+  }
+  for (int i = 0; i < demd->handles_num; i++) {
+    DiscreteElasticaHandle *handle = &demd->handles[i];
+    if (memchr(handle->vgroup_name, '\0', sizeof(handle->vgroup_name)) == NULL) {
+      handle->vgroup_name[sizeof(handle->vgroup_name) - 1] = '\0';
+      valid = false;
+    }
+    if (!matrix_is_finite(handle->bind_mat)) {
+      unit_m4(handle->bind_mat);
+      handle->flag &= ~MOD_DELASTICA_HANDLE_MAT_VALID;
+      valid = false;
+    }
+    handle->flag &= (MOD_DELASTICA_HANDLE_INVERT | MOD_DELASTICA_HANDLE_MAT_VALID);
+  }
+  if (demd->active_handle_index < 0 || demd->active_handle_index >= max_ii(demd->handles_num, 1)) {
+    demd->active_handle_index = 0;
+  }
+  return valid;
+}
+
+/**
+ * Reads a float array of `num` floats (`num * 3` for a float3 array: `per_item` 3) and checks
+ * its block length against the count before the byte swap of a file of the other endianness,
+ * then every value for being finite. `skip` leading floats are not checked (the basis's header
+ * words, stored bit for bit).
+ * \return false when the block and its count disagree or a value is not finite.
+ */
+static bool float_array_read(
+    BlendDataReader *reader, float **data, const int num, const int per_item, const int skip)
+{
+  BLO_read_data_address(reader, data);
+  const bool has_data = *data != NULL;
+  if (num < 0 || has_data != (num > 0)) {
+    return false;
+  }
+  if (!has_data) {
+    return true;
+  }
+  const size_t count = (size_t)num * (size_t)per_item;
+  if (MEM_allocN_len(*data) != sizeof(float) * count) {
+    return false;
+  }
+  if (BLO_read_requires_endian_switch(reader)) {
+    BLI_endian_switch_float_array(*data, (int)count);
+  }
+  for (size_t i = (size_t)skip; i < count; i++) {
+    if (!isfinite((*data)[i])) {
+      return false;
+    }
+  }
+  return true;
+}
+
+/** Floats of the fast-path basis for this many vertices and handles (as el_basis_size counts
+ * them: an 8-float header, then 4 floats per vertex and handle). */
+#define DELASTICA_BASIS_HEADER 8
+static int64_t basis_expected_num(const int verts_num, const int handles_num)
+{
+  return DELASTICA_BASIS_HEADER + (int64_t)verts_num * 4 * (int64_t)max_ii(handles_num, 1);
+}
+
+/**
+ * Reads the bind data and checks it before any use: every block has exactly the length its
+ * count asks for (checked before the byte swap of a file of the other endianness), the counts
+ * agree with each other (the basis with the vertex and handle counts), the stored matrices are
+ * finite and every setting is within its RNA range. Damaged bind data is dropped: the modifier
+ * is then unbound, passes the mesh through and its panel asks to bind again. The engine checks
+ * the basis's header (which mesh, groups and settings it belongs to) when it is imported.
  */
 static void blendRead(BlendDataReader *reader, ModifierData *md)
 {
   DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
 
-  BLO_read_data_address(reader, &demd->bind_coords);
-
-  bool valid = settings_validate(demd);
+  bool valid = handles_read(reader, demd);
+  valid &= settings_validate(demd);
+  /* Files from before the handle list: versioning moves this matrix to the first handle. */
   if (!matrix_is_finite(demd->bind_handle_mat)) {
     unit_m4(demd->bind_handle_mat);
-    demd->flag &= ~MOD_DELASTICA_HANDLE_MAT_VALID;
-    valid = false;
-  }
-  const bool has_coords = demd->bind_coords != NULL;
-  if (demd->bind_verts_num < 0 || demd->bind_tris_num < 0 ||
-      has_coords != (demd->bind_verts_num > 0) || has_coords != (demd->bind_tris_num > 0) ||
-      (has_coords && demd->bind_verts_num < 3)) {
-    valid = false;
-  }
-  else if (has_coords &&
-           MEM_allocN_len(demd->bind_coords) != sizeof(float[3]) * (size_t)demd->bind_verts_num) {
+    demd->flag &= ~MOD_DELASTICA_HANDLE_MAT_VALID_DEPRECATED;
     valid = false;
   }
 
-  if (valid && has_coords && BLO_read_requires_endian_switch(reader)) {
-    BLI_endian_switch_float_array(demd->bind_coords, demd->bind_verts_num * 3);
+  const bool has_coords = demd->bind_verts_num != 0 || demd->bind_coords != NULL;
+  if (demd->bind_verts_num < 0 || demd->bind_tris_num < 0 ||
+      (demd->bind_coords != NULL) != (demd->bind_tris_num > 0) ||
+      (has_coords && demd->bind_verts_num < 3)) {
+    valid = false;
+    BLO_read_data_address(reader, &demd->bind_coords);
   }
-  if (valid && has_coords) {
-    for (int i = 0; i < demd->bind_verts_num * 3; i++) {
-      if (!isfinite(demd->bind_coords[i])) {
-        valid = false;
-        break;
-      }
-    }
+  else if (!float_array_read(reader, &demd->bind_coords, demd->bind_verts_num, 3, 0)) {
+    valid = false;
   }
+
+  if (!float_array_read(
+          reader, &demd->bind_basis, demd->bind_basis_num, 1, DELASTICA_BASIS_HEADER) ||
+      (demd->bind_basis != NULL &&
+       (demd->bind_coords == NULL ||
+        demd->bind_basis_num != basis_expected_num(demd->bind_verts_num, demd->handles_num)))) {
+    valid = false;
+  }
+
+  demd->eval_path = MOD_DELASTICA_EVAL_NONE;
+  demd->eval_factorized = 0;
   if (!valid) {
-    MEM_SAFE_FREE(demd->bind_coords);
-    demd->bind_verts_num = 0;
-    demd->bind_tris_num = 0;
-    demd->flag &= ~MOD_DELASTICA_BIND;
+    MOD_discrete_elastica_bind_free(demd);
     demd->flag |= MOD_DELASTICA_BIND_DAMAGED;
   }
 }

@@ -118,18 +118,31 @@ def slab_group(ob, name, axis, op, value):
     return idx
 
 
-def add_elastica(ob, fixed="Fixed", handle="Handle", **props):
+def add_elastica(ob, fixed="Fixed", handle="Handle", handle_object=None, **props):
+    """Adds a Discrete Elastica modifier with the Fixed group `fixed` and, when `handle` is
+    given, one handle: the group `handle` moved by `handle_object`."""
     bpy.context.view_layer.objects.active = ob
     bpy.ops.object.modifier_add(type="DISCRETE_ELASTICA")
     md = ob.modifiers[-1]
     check(md.type == "DISCRETE_ELASTICA", "modifier_add did not add a Discrete Elastica")
+    check(len(md.handles) == 0, "a new modifier has handles: %d" % len(md.handles))
     if fixed:
         md.fixed_vertex_group = fixed
     if handle:
-        md.handle_vertex_group = handle
+        add_handle(md, handle, handle_object)
     for k, v in props.items():
         setattr(md, k, v)
     return md
+
+
+def add_handle(md, group, obj=None):
+    """Appends a handle (vertex group `group`, moved by `obj`) to the modifier's list."""
+    h = md.handles.new()
+    h.vertex_group = group
+    check(h.vertex_group == group, "handle group %r not set (%r)" % (group, h.vertex_group))
+    if obj is not None:
+        h.object = obj
+    return h
 
 
 def bind(ob, md):

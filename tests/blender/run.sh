@@ -34,6 +34,13 @@ run_blender ops        "${common[@]}" --python "$here/test_ops.py"
 run_blender reference  "${common[@]}" --python "$here/test_reference.py"
 run_blender reload     --background --factory-startup --debug-memory --python-exit-code 1 \
   "$ELASTICA_ARTIFACTS/reference.blend" --python "$here/test_reload.py"
+# Several handles (issue 8): two keyframed empties; the saved file re-evaluated in a second
+# process (fast path from the saved basis, no factorization); an older one-handle file.
+run_blender handles    "${common[@]}" --python "$here/test_handles.py"
+run_blender handles_reload "${common[@]}" "$ELASTICA_ARTIFACTS/handles.blend" \
+  --python "$here/test_handles_reload.py"
+run_blender legacy_file "${common[@]}" "$here/data/legacy_one_handle.blend" \
+  --python "$here/test_legacy_file.py"
 run_blender errors     "${common[@]}" --python "$here/test_errors.py"
 run_blender stack      "${common[@]}" --python "$here/test_stack.py"
 run_blender copy_apply "${common[@]}" --python "$here/test_copy_apply.py"

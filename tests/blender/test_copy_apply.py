@@ -39,7 +39,7 @@ def test_duplicate_object_copies_the_bind():
         dmd = dup.modifiers[0]
         check(dmd.is_bound and dmd.bind_vertex_count == md.bind_vertex_count,
               "the copy lost its bind")
-        check(dmd.handle_object == empty, "the copy lost its Handle Object")
+        check(dmd.handles[0].object == empty, "the copy lost its Handle Object")
         got = evaluated_coords(dup)
         check(dmd.error_message == "", "copy: %r" % dmd.error_message)
         check(np.array_equal(got, ref), "linked=%s: the copy deforms differently (%.3g)"
@@ -101,7 +101,7 @@ def test_delete_handle_object():
     check(np.abs(evaluated_coords(ob) - rest).max() > 0.3, "the Handle Object did not deform")
     bpy.data.objects.remove(empty)
     bpy.context.view_layer.update()
-    check(md.handle_object is None, "Handle Object not cleared")
+    check(md.handles[0].object is None, "Handle Object not cleared")
     got = evaluated_coords(ob)
     # Without a Handle Object the handle keeps its input (rest) position: the rest shape.
     check(md.error_message == "", "after deleting the Handle Object: %r" % md.error_message)

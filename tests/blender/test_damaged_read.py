@@ -2,7 +2,10 @@
 `blender --background damaged/CASE.blend --python test_damaged_read.py -- CASE EXPECT` loads
 the file (written by bpy.data.libraries.write: the bar, its mesh and its Driver), links the
 two objects into the scene and evaluates the bar. EXPECT is
-- "intact": the bind is kept and the bar deforms exactly as in the process that wrote it;
+- "intact": the bind is kept and the bar deforms exactly as in the process that wrote it, on
+  the fast path from the saved basis, without factorizing;
+- "rebind": the same, but the saved basis belongs to another mesh: the engine refuses it and
+  the modifier binds again (it factorizes);
 - "damaged": the bind is dropped, the panel says "Bind data in this file is damaged: bind
   again" and the mesh passes through unchanged;
 - "settings": as "damaged", and every setting is back inside its RNA range.
@@ -32,17 +35,23 @@ def test_load_and_evaluate():
     ob = bpy.data.objects["Bar"]
     md = ob.modifiers[0]
     check(md.type == "DISCRETE_ELASTICA", "modifier missing")
-    check(md.handle_object == bpy.data.objects["Driver"], "Handle Object not restored")
+    check(len(md.handles) == 1 and md.handles[0].object == bpy.data.objects["Driver"], "Handle Object not restored")
     got = evaluated_coords(ob)
     inp = coords(ob.data)
-    if EXPECT == "intact":
+    if EXPECT in ("intact", "rebind"):
         check(md.is_bound and md.error_message == "", "%s: %r" % (CASE, md.error_message))
         expected = np.load(os.path.join(OUT, "expected.npy"))
         diff = float(np.abs(got - expected).max())
-        print("%s: max difference to the writing process %.3g" % (CASE, diff))
+        mde = ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).modifiers[0]
+        print("%s: max difference to the writing process %.3g, path %s, factorized %s"
+              % (CASE, diff, mde.last_evaluation_path, mde.is_factorized))
         check(diff == 0.0, "%s: the loaded bind deforms differently (%.3g)" % (CASE, diff))
+        check(mde.last_evaluation_path == "FAST", "%s: path %s" % (CASE, mde.last_evaluation_path))
+        check(mde.is_factorized == (EXPECT == "rebind"),
+              "%s: factorized %s" % (CASE, mde.is_factorized))
         return
     check(not md.is_bound, "%s: damaged bind data kept" % CASE)
+    check(not md.has_saved_basis, "%s: damaged basis kept" % CASE)
     check(md.error_message == MESSAGE, "%s: panel says %r" % (CASE, md.error_message))
     check(np.array_equal(got, inp), "%s: the mesh is not passed through" % CASE)
     check(np.array_equal(inp, np.load(os.path.join(OUT, "rest.npy"))), "mesh data changed")

@@ -27,7 +27,7 @@ def test_no_group():
     res = bind(ob, md)
     check(isinstance(res, str) and "vertex group" in res, "Bind should report an error: %r" % (res,))
     check(not md.is_bound, "bound without any vertex group")
-    expect_error(ob, md, "Set a Fixed or a Handle vertex group")
+    expect_error(ob, md, "Set a Fixed vertex group or add a handle")
 
 
 def test_empty_group():
@@ -49,7 +49,7 @@ def test_missing_group_after_bind():
     ob.vertex_groups.remove(ob.vertex_groups["Handle"])
     ob.data.update()
     # Blender keeps the modifier's group name: the group is reported missing.
-    check(md.handle_vertex_group == "Handle", "the modifier's group name was cleared")
+    check(md.handles[0].vertex_group == "Handle", "the modifier's group name was cleared")
     expect_error(ob, md, "Handle vertex group 'Handle' not found")
 
 

@@ -140,6 +140,34 @@ def test_warm_start_resets_when_the_bind_changes():
           "after binding again the warm start was kept (%.3g)" % np.abs(again - cold).max())
 
 
+def test_sr_arap_rotation_smoothing_matches_cli():
+    """Smoothed Rotations at a rotation smoothing other than the default, in the first
+    evaluation after binding (cold start, the default 10 iterations, as the CLI runs): the
+    modifier equals the CLI's `--detail sr-arap --rotation-smoothing` to 5e-8 of the
+    bounding-box diagonal, and differs from the default smoothing by far more (so the setting
+    is passed on)."""
+    smoothing = 0.25
+    ob, md, empty, fixed, handle, bind_world = build_scene(detail_type="SR_ARAP",
+                                                           rotation_smoothing=smoothing)
+    check(md.rotation_smoothing == smoothing, "rotation smoothing %g" % md.rotation_smoothing)
+    bpy.context.scene.frame_set(16)
+    got = evaluated_coords(ob)
+    check(md.error_message == "", "SR-ARAP: error %r" % md.error_message)
+    rest = coords(ob.data)
+    diag = float(np.linalg.norm(rest.max(axis=0) - rest.min(axis=0)))
+    T = handle_matrix(ob, empty, bind_world)
+    ref = cli_deform(ob, fixed, handle, T, ["--detail", "sr-arap", "--rotation-smoothing",
+                                            "%.9g" % smoothing])
+    default = cli_deform(ob, fixed, handle, T, ["--detail", "sr-arap"])
+    err = float(np.abs(got - ref).max()) / diag
+    to_default = float(np.abs(got - default).max()) / diag
+    print("SR-ARAP, rotation smoothing %g: %.3g of the bbox diagonal to the CLI, %.3g to the "
+          "default smoothing" % (smoothing, err, to_default))
+    check(err < 5e-8, "SR-ARAP: modifier differs from the CLI by %.3g of the diagonal" % err)
+    check(to_default > 1e-4, "rotation smoothing not passed on (%.3g)" % to_default)
+
+
 run([test_keyframed_empty_matches_engine, test_other_settings_match_engine,
+     test_sr_arap_rotation_smoothing_matches_cli,
      test_soft_constraints_match_engine_and_differ_from_hard,
      test_warm_start_resets_when_the_bind_changes])

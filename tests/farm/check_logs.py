@@ -9,9 +9,9 @@
 - the evaluated positions' SHA-256 of every frame is the same in every folder (the reference
   process and every farm run, whatever their thread counts), and the animation moves (the
   first and last frames differ);
-- where the modifier reports that an evaluation took the fast path, it did not factor; while
-  the modifier does not report its evaluation path (the fast path is not on main yet) this
-  assertion is skipped, and the output says so.
+- every evaluation reports its path (last_evaluation_path) and whether the modifier has
+  factorized (is_factorized); the farm runs evaluate on the fast path from the basis saved in
+  the file, and no evaluation on the fast path factorized.
 With --measure, also reports (without asserting) how many frames of a run with OpenBLAS's
 default thread count have other positions than the reference.
 """
@@ -116,25 +116,25 @@ def main():
                   ": the engine's result depends on OpenBLAS's thread count" if differ else
                   ": the engine's result does not depend on it"))
 
-    reported = [(folder, r, m) for folder, recs in logs.items() for r in recs.values()
-                for m in r["modifiers"] if m["path_reported"]]
-    if not reported:
-        print("check_logs: SKIP: the modifier does not report its evaluation path yet (the "
-              "fast path is not on main): 'no task factored on the fast path' is not checked")
-    else:
-        fast = [(f, r, m) for f, r, m in reported if m["path"] == "fast"]
-        unknown = [1 for _, _, m in fast if m["factorized"] is None]
-        if unknown:
-            print("check_logs: SKIP: %d evaluations took the fast path, but the modifier does "
-                  "not report whether it factored (none of task.py's FACTORIZED_PROPERTIES): "
-                  "'no task factored on the fast path' is not checked" % len(unknown))
-        for folder, r, m in fast:
-            if m["factorized"]:
-                fail("%s: frame %d (task %s): factored although on the fast path"
-                     % (folder, r["frame"], r["slurm_task"]))
-        if not unknown:
-            print("check_logs: %d of %d evaluations reported the fast path; the fast ones did "
-                  "not factor unless a FAIL says so above" % (len(fast), len(reported)))
+    evaluations = [(folder, r, m) for folder, recs in logs.items() for r in recs.values()
+                   for m in r["modifiers"]]
+    unreported = [1 for _, _, m in evaluations
+                  if not m["path_reported"] or m["factorized"] is None]
+    if unreported:
+        fail("%d of %d evaluations do not report their path or factorization (task.py's "
+             "PATH_PROPERTIES, FACTORIZED_PROPERTIES)" % (len(unreported), len(evaluations)))
+    fast = [(f, r, m) for f, r, m in evaluations if m["path"] == "fast"]
+    for folder, r, m in fast:
+        if m["factorized"]:
+            fail("%s: frame %d (task %s): factored although on the fast path"
+                 % (folder, r["frame"], r["slurm_task"]))
+    for run_folder, _, _ in runs[1:]:
+        slow = [r["frame"] for folder, r, m in evaluations
+                if folder == run_folder and m["path"] != "fast"]
+        if slow:
+            fail("%s: frames %s did not take the fast path" % (run_folder, slow))
+    print("check_logs: %d of %d evaluations took the fast path; none of them factored unless a "
+          "FAIL says so above" % (len(fast), len(evaluations)))
     if failures:
         sys.exit(1)
     print("check_logs: all checks passed")

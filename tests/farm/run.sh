@@ -6,8 +6,8 @@
 # with 2, and checks:
 #   - every farm frame equals the reference frame bitwise (pixels);
 #   - the evaluated positions of every frame are bitwise equal in the reference and both runs;
-#   - the logs show 3 tasks with the thread counts asked for, and no factorization on the fast
-#     path (skipped, with a message, while the modifier does not report its path);
+#   - the logs show 3 tasks with the thread counts asked for, every farm frame on the fast path
+#     (from the basis saved in the file) and no factorization on the fast path;
 #   - a job whose task fails makes the dependent check job go away and --wait fail.
 # Artifacts in out/tests/farm/ (contact_sheet.png: the sheet the check job wrote).
 set -euo pipefail
