@@ -27,6 +27,7 @@
 /* The fields of files from before the handle list are checked when such a file is read. */
 #define DNA_DEPRECATED_ALLOW
 
+#include <limits.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -190,7 +191,15 @@ void MOD_discrete_elastica_bind_free(DiscreteElasticaModifierData *demd)
 /** \name Runtime: the bound engine handle and per-frame buffers
  * \{ */
 
+/**
+ * What #ModifierData.runtime holds: in the evaluated modifier its engine handle; in the
+ * original modifier nothing, or the slot of a bind running as a job (#BindJobSlot).
+ */
+enum { RUNTIME_EVAL = 1, RUNTIME_BIND_JOB_SLOT = 2 };
+
 typedef struct DiscreteElasticaRuntime {
+  /** #RUNTIME_EVAL. */
+  int kind;
   /** Engine handle (topology, operators, factorization). NULL when the last bind failed. */
   ElBind *bind;
   /** What the handle was built from: a change of any of these rebuilds it. */
@@ -209,9 +218,51 @@ typedef struct DiscreteElasticaRuntime {
   double *affine;
 } DiscreteElasticaRuntime;
 
+/** The original modifier's slot of a bind running as a job (see "Bind as a job" below). */
+typedef struct BindJobSlot {
+  /** #RUNTIME_BIND_JOB_SLOT. */
+  int kind;
+  /** #eBindJobState. */
+  int state;
+  /** #BIND_JOB_COLLECT: where the operator's evaluation stores the bind's input. */
+  struct DiscreteElasticaBindJob *collect;
+  /** #BIND_JOB_DONE: the engine handle for the next evaluation (NULL: failed, see `error`)
+   * and what it was built from. */
+  ElBind *bind;
+  ElParams params;
+  uint64_t signature;
+  int verts_num;
+  ElError error;
+} BindJobSlot;
+
+typedef enum eBindJobState {
+  BIND_JOB_COLLECT = 1,
+  BIND_JOB_RUNNING = 2,
+  BIND_JOB_DONE = 3,
+} eBindJobState;
+
+static void bind_job_slot_free(BindJobSlot *slot)
+{
+  if (slot->bind) {
+    el_bind_free(slot->bind);
+  }
+  MEM_freeN(slot);
+}
+
+/** The bind job slot of the original modifier of `md`, or NULL. */
+static BindJobSlot *bind_job_slot_get(const ModifierData *md_orig)
+{
+  BindJobSlot *slot = md_orig ? (BindJobSlot *)md_orig->runtime : NULL;
+  return (slot != NULL && slot->kind == RUNTIME_BIND_JOB_SLOT) ? slot : NULL;
+}
+
 static void runtime_free(DiscreteElasticaRuntime *rt)
 {
   if (rt == NULL) {
+    return;
+  }
+  if (rt->kind == RUNTIME_BIND_JOB_SLOT) {
+    bind_job_slot_free((BindJobSlot *)rt);
     return;
   }
   if (rt->bind) {
@@ -232,12 +283,13 @@ static void freeRuntimeData(void *runtime_data_v)
 static DiscreteElasticaRuntime *runtime_ensure(DiscreteElasticaModifierData *demd, int verts_num)
 {
   DiscreteElasticaRuntime *rt = (DiscreteElasticaRuntime *)demd->modifier.runtime;
-  if (rt != NULL && rt->verts_num != verts_num) {
+  if (rt != NULL && (rt->kind != RUNTIME_EVAL || rt->verts_num != verts_num)) {
     runtime_free(rt);
     rt = NULL;
   }
   if (rt == NULL) {
     rt = MEM_callocN(sizeof(*rt), __func__);
+    rt->kind = RUNTIME_EVAL;
     rt->verts_num = verts_num;
     rt->roles = MEM_calloc_arrayN((size_t)verts_num, sizeof(*rt->roles), __func__);
     rt->weights = MEM_calloc_arrayN((size_t)verts_num, sizeof(*rt->weights), __func__);
@@ -672,12 +724,233 @@ static void handle_affine_from_matrix(const float mat[4][4], double r_affine[12]
   }
 }
 
+/* -------------------------------------------------------------------- */
+/** \name Bind as a job
+ *
+ * A bind of a large mesh runs as a window-manager job, as Ocean's Bake does (see
+ * `OBJECT_OT_discrete_elastica_bind`): the operator puts a #BindJobSlot in the original
+ * modifier's runtime and forces one evaluation, which only collects the bind's input into the
+ * job; the job binds in a thread, reporting progress through the engine's callback (which also
+ * cancels); its end, in the main thread, stores the rest shape and the basis in the original
+ * modifier and leaves the engine handle in the slot, where the next evaluation takes it.
+ * Evaluations while the job runs pass the mesh through and say so.
+ * \{ */
+
+struct DiscreteElasticaBindJob {
+  /** The engine's input, owned by the job. */
+  ElMeshInput input;
+  double *co;
+  int *tris;
+  unsigned char *roles;
+  double *weights;
+  int *handle_index;
+  float (*rest_cos)[3];
+  int verts_num;
+  int tris_num;
+  ElParams params;
+  uint64_t signature;
+  bool collected;
+  /** The result: the engine handle, or the error. */
+  ElBind *bind;
+  ElError error;
+  double seconds;
+  /** The operator's progress function and its argument. */
+  int (*progress)(void *user, float fraction);
+  void *progress_user;
+};
+
+static void *job_dup(const void *src, const size_t size)
+{
+  void *dst = MEM_malloc_arrayN(size, 1, "DiscreteElastica bind job");
+  memcpy(dst, src, size);
+  return dst;
+}
+
+static void bind_job_collect(DiscreteElasticaBindJob *job,
+                             const DiscreteElasticaRuntime *rt,
+                             const ElParams *params,
+                             const float (*rest_cos)[3],
+                             const MLoopTri *looptris,
+                             const MLoop *loops,
+                             const int tris_num,
+                             const int verts_num,
+                             const uint64_t signature)
+{
+  const size_t nv = (size_t)verts_num;
+  job->co = MEM_malloc_arrayN(nv * 3, sizeof(double), __func__);
+  job->tris = MEM_malloc_arrayN((size_t)max_ii(tris_num, 1) * 3, sizeof(int), __func__);
+  for (size_t i = 0; i < nv; i++) {
+    for (int k = 0; k < 3; k++) {
+      job->co[3 * i + k] = rest_cos[i][k];
+    }
+  }
+  for (int i = 0; i < tris_num; i++) {
+    for (int k = 0; k < 3; k++) {
+      job->tris[3 * i + k] = (int)loops[looptris[i].tri[k]].v;
+    }
+  }
+  job->roles = job_dup(rt->roles, nv);
+  job->weights = job_dup(rt->weights, sizeof(double) * nv);
+  job->handle_index = job_dup(rt->handle_index, sizeof(int) * nv);
+  job->rest_cos = job_dup(rest_cos, sizeof(float[3]) * nv);
+  job->input = (ElMeshInput){
+      .num_verts = verts_num,
+      .rest_co = job->co,
+      .num_tris = tris_num,
+      .tris = job->tris,
+      .roles = job->roles,
+      .weights = job->weights,
+      .handle_index = rt->handles_num > 0 ? job->handle_index : NULL,
+      .num_handles = rt->handles_num,
+  };
+  job->verts_num = verts_num;
+  job->tris_num = tris_num;
+  job->params = *params;
+  job->signature = signature;
+  job->collected = true;
+}
+
+DiscreteElasticaBindJob *MOD_discrete_elastica_bind_job_new(DiscreteElasticaModifierData *demd)
+{
+  ModifierData *md = &demd->modifier;
+  freeRuntimeData(md->runtime);
+  DiscreteElasticaBindJob *job = MEM_callocN(sizeof(*job), __func__);
+  BindJobSlot *slot = MEM_callocN(sizeof(*slot), __func__);
+  slot->kind = RUNTIME_BIND_JOB_SLOT;
+  slot->state = BIND_JOB_COLLECT;
+  slot->collect = job;
+  md->runtime = slot;
+  return job;
+}
+
+bool MOD_discrete_elastica_bind_job_collected(DiscreteElasticaModifierData *demd,
+                                              DiscreteElasticaBindJob *job)
+{
+  BindJobSlot *slot = bind_job_slot_get(&demd->modifier);
+  /* Until the job ends the modifier is unbound: evaluations pass the mesh through. */
+  demd->flag &= ~MOD_DELASTICA_BIND;
+  if (!job->collected) {
+    if (slot != NULL) {
+      bind_job_slot_free(slot);
+      demd->modifier.runtime = NULL;
+    }
+    return false;
+  }
+  if (slot != NULL) {
+    slot->state = BIND_JOB_RUNNING;
+    slot->collect = NULL;
+  }
+  return true;
+}
+
+int MOD_discrete_elastica_bind_job_verts_num(const DiscreteElasticaBindJob *job)
+{
+  return job->verts_num;
+}
+
+static int bind_job_progress(void *user, ElBindStage UNUSED(stage), double fraction)
+{
+  DiscreteElasticaBindJob *job = (DiscreteElasticaBindJob *)user;
+  return job->progress(job->progress_user, (float)fraction);
+}
+
+void MOD_discrete_elastica_bind_job_run(DiscreteElasticaBindJob *job,
+                                        int (*progress)(void *user, float fraction),
+                                        void *progress_user)
+{
+  job->progress = progress;
+  job->progress_user = progress_user;
+  ElParams params = job->params;
+  params.progress = bind_job_progress;
+  params.progress_user = job;
+  const double start = el_now_seconds();
+  el_bind(&job->input, &params, &job->bind, &job->error);
+  job->seconds = el_now_seconds() - start;
+}
+
+bool MOD_discrete_elastica_bind_job_end(DiscreteElasticaBindJob *job,
+                                        DiscreteElasticaModifierData *demd,
+                                        char *r_message,
+                                        const size_t message_len)
+{
+  const bool bound = job->bind != NULL;
+  if (bound) {
+    BLI_snprintf(r_message,
+                 message_len,
+                 "Discrete Elastica: bound %d vertices in %.3f s",
+                 job->verts_num,
+                 job->seconds);
+  }
+  else if (job->error.status == EL_ERR_CANCELLED) {
+    BLI_strncpy(r_message, "Bind cancelled: the modifier is not bound", message_len);
+  }
+  else {
+    BLI_snprintf(r_message, message_len, "Bind failed: %s", job->error.message);
+  }
+  if (demd == NULL) {
+    return bound;
+  }
+  ModifierData *md = &demd->modifier;
+  freeRuntimeData(md->runtime);
+  BindJobSlot *slot = MEM_callocN(sizeof(*slot), __func__);
+  slot->kind = RUNTIME_BIND_JOB_SLOT;
+  slot->state = BIND_JOB_DONE;
+  md->runtime = slot;
+  MOD_discrete_elastica_bind_free(demd);
+  if (!bound) {
+    slot->error = job->error;
+    BLI_strncpy(slot->error.message, r_message, sizeof(slot->error.message));
+    return false;
+  }
+  demd->bind_coords = (float *)job->rest_cos;
+  job->rest_cos = NULL;
+  demd->bind_verts_num = job->verts_num;
+  demd->bind_tris_num = job->tris_num;
+  demd->flag |= MOD_DELASTICA_BIND;
+  basis_store(demd, NULL, job->bind);
+  slot->bind = job->bind;
+  job->bind = NULL;
+  slot->params = job->params;
+  slot->signature = job->signature;
+  slot->verts_num = job->verts_num;
+  return true;
+}
+
+void MOD_discrete_elastica_bind_job_free(DiscreteElasticaBindJob *job)
+{
+  if (job->bind) {
+    el_bind_free(job->bind);
+  }
+  MEM_SAFE_FREE(job->co);
+  MEM_SAFE_FREE(job->tris);
+  MEM_SAFE_FREE(job->roles);
+  MEM_SAFE_FREE(job->weights);
+  MEM_SAFE_FREE(job->handle_index);
+  MEM_SAFE_FREE(job->rest_cos);
+  MEM_freeN(job);
+}
+
+/** \} */
+
 /** Not bound: passes the mesh through, showing why when the last Bind failed or the file's
  * bind data was dropped. */
 static void unbound_report(DiscreteElasticaModifierData *demd, Object *ob, const int verts_num)
 {
   ModifierData *md = &demd->modifier;
+  const BindJobSlot *slot = bind_job_slot_get(BKE_modifier_get_original(ob, md));
+  if (slot != NULL && slot->state == BIND_JOB_RUNNING) {
+    BKE_modifier_set_warning(
+        ob, md, "Binding: the progress is in the status bar, Esc or its button cancels");
+    return;
+  }
+  if (slot != NULL && slot->state == BIND_JOB_DONE && slot->bind == NULL) {
+    BKE_modifier_set_error(ob, md, "%s", slot->error.message);
+    return;
+  }
   DiscreteElasticaRuntime *rt = (DiscreteElasticaRuntime *)md->runtime;
+  if (rt != NULL && rt->kind != RUNTIME_EVAL) {
+    return;
+  }
   if (rt != NULL && rt->bind == NULL && rt->bind_error.status != EL_OK &&
       rt->verts_num == verts_num) {
     BKE_modifier_set_error(ob, md, "Bind failed: %s", rt->bind_error.message);
@@ -703,7 +976,10 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
 
   /* Until an evaluation succeeds: no path (every early return below is an error). */
   const DiscreteElasticaRuntime *rt_prev = (const DiscreteElasticaRuntime *)md->runtime;
-  eval_report(demd, ctx, MOD_DELASTICA_EVAL_NONE, rt_prev ? bind_is_factorized(rt_prev->bind) : 0);
+  eval_report(demd,
+              ctx,
+              MOD_DELASTICA_EVAL_NONE,
+              (rt_prev && rt_prev->kind == RUNTIME_EVAL) ? bind_is_factorized(rt_prev->bind) : 0);
 
   if (!(demd->flag & MOD_DELASTICA_BIND) && demd->bind_coords == NULL) {
     unbound_report(demd, ob, verts_num);
@@ -766,9 +1042,29 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
   const uint64_t signature = compute_signature(
       rt, &params, rest_cos, looptris, loops, tris_num, verts_num);
 
+  BindJobSlot *slot = bind_job_slot_get(BKE_modifier_get_original(ob, md));
+  if (is_binding && slot != NULL && slot->state == BIND_JOB_COLLECT) {
+    /* The operator binds as a job: only its input is collected here. */
+    bind_job_collect(
+        slot->collect, rt, &params, rest_cos, looptris, loops, tris_num, verts_num, signature);
+    return;
+  }
   if (is_binding) {
     bind_store(demd, ctx, rt, &params, rest_cos, looptris, loops, tris_num, verts_num, signature);
     return;
+  }
+  if (slot != NULL && slot->state == BIND_JOB_DONE && slot->bind != NULL &&
+      slot->signature == signature && slot->verts_num == verts_num &&
+      params_equal(&slot->params, &params)) {
+    /* A bind job's result: the engine handle it built is this evaluation's. */
+    if (rt->bind) {
+      el_bind_free(rt->bind);
+    }
+    rt->bind = slot->bind;
+    slot->bind = NULL;
+    rt->params = params;
+    rt->signature = signature;
+    memset(&rt->bind_error, 0, sizeof(rt->bind_error));
   }
 
   /* (Re)build the engine handle when its key changed, or on first use after loading a file. A
@@ -845,6 +1141,43 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
 }
 
 static void freeRuntimeData(void *UNUSED(runtime_data_v))
+{
+}
+
+DiscreteElasticaBindJob *MOD_discrete_elastica_bind_job_new(
+    DiscreteElasticaModifierData *UNUSED(demd))
+{
+  return NULL;
+}
+
+bool MOD_discrete_elastica_bind_job_collected(DiscreteElasticaModifierData *UNUSED(demd),
+                                              DiscreteElasticaBindJob *UNUSED(job))
+{
+  return false;
+}
+
+int MOD_discrete_elastica_bind_job_verts_num(const DiscreteElasticaBindJob *UNUSED(job))
+{
+  return 0;
+}
+
+void MOD_discrete_elastica_bind_job_run(DiscreteElasticaBindJob *UNUSED(job),
+                                        int (*progress)(void *user, float fraction),
+                                        void *UNUSED(progress_user))
+{
+  UNUSED_VARS(progress);
+}
+
+bool MOD_discrete_elastica_bind_job_end(DiscreteElasticaBindJob *UNUSED(job),
+                                        DiscreteElasticaModifierData *UNUSED(demd),
+                                        char *r_message,
+                                        const size_t message_len)
+{
+  BLI_strncpy(r_message, "Built without Discrete Elastica", message_len);
+  return false;
+}
+
+void MOD_discrete_elastica_bind_job_free(DiscreteElasticaBindJob *UNUSED(job))
 {
 }
 
