@@ -65,6 +65,10 @@ fi
 run_blender ui_scene   "${common[@]}" --python "$here/test_ui_window.py"
 XVFB_SIZE=2400x1300 run_blender ui_window  --factory-startup --debug-memory --python-exit-code 1 \
   "$ELASTICA_ARTIFACTS/ui_scene.blend" --python "$here/test_ui_window.py"
+# A large bind as a job, in a window: progress, Esc cancels, the window keeps running (a file
+# on the command line keeps the splash screen away; the test replaces its objects).
+run_blender bind_job   --factory-startup --debug-memory --python-exit-code 1 \
+  "$ELASTICA_ARTIFACTS/ui_scene.blend" --python "$here/test_bind_job.py"
 if [ $failures -ne 0 ]; then
   echo "$failures Blender test group(s) failed"
   exit 1
