@@ -74,8 +74,9 @@ static void check_order(const HtMesh *h, const ElParams *p, int expect_basis, co
     basis_calls += log.stages[i] == EL_STAGE_BASIS;
   }
   TM_CHECK(seen[0] && seen[1] && seen[2] && seen[3], "%s: a stage was not reported", what);
-  /* with a basis: its start, each solve, its end; without: only the end of the bind */
-  TM_CHECK(expect_basis ? basis_calls >= 3 : basis_calls == 1,
+  /* with a basis: its start (before its first block solve), each further block, its end;
+   * without: only the end of the bind */
+  TM_CHECK(expect_basis ? basis_calls >= 2 : basis_calls == 1,
            "%s: %d basis-stage calls",
            what,
            basis_calls);

@@ -255,16 +255,20 @@ typedef struct ElBindInfo {
   int ordering_chosen;
 } ElBindInfo;
 
-/* Fill-reducing orderings (ElBindInfo). The analysis tries AMD and, where CHOLMOD was built
- * with METIS (Debian's is), METIS; NESDIS is named for completeness but not tried (on the
- * 100k and 1M bars it was 3 % smaller than METIS for 1.5 times its time). */
+/* Fill-reducing orderings (ElBindInfo). The analysis tries AMD on systems of at most 300k
+ * unknowns and, where CHOLMOD was built with METIS (Debian's is), the engine's nested
+ * dissection: METIS vertex separators down to parts of at most 32768 unknowns, each ordered
+ * by METIS_NodeND (reported as METIS when the whole system is one such part, DISSECT
+ * otherwise). NESDIS is named for completeness but not tried (on the 100k and 1M bars it
+ * was 3 % smaller than METIS for 1.5 times its time). */
 typedef enum ElOrdering {
   EL_ORDERING_NONE = 0,
-  EL_ORDERING_AMD = 1,   /* approximate minimum degree */
-  EL_ORDERING_METIS = 2, /* METIS nested dissection */
-  EL_ORDERING_NESDIS = 3 /* CHOLMOD's nested dissection (METIS bisection + CAMD) */
+  EL_ORDERING_AMD = 1,    /* approximate minimum degree */
+  EL_ORDERING_METIS = 2,  /* METIS nested dissection (METIS_NodeND) */
+  EL_ORDERING_NESDIS = 3, /* CHOLMOD's nested dissection (METIS bisection + CAMD) */
+  EL_ORDERING_DISSECT = 4 /* METIS separators, then METIS_NodeND on the parts (dissect.c) */
 } ElOrdering;
-const char *el_ordering_name(int ordering); /* "AMD", "METIS", "NESDIS", "none" */
+const char *el_ordering_name(int ordering); /* "AMD", "METIS", "NESDIS", "DISSECT", "none" */
 
 ElStatus el_bind_info(const ElBind *bind, ElBindInfo *r_info);
 

@@ -139,44 +139,81 @@ static double pattern_value(const ElBasis *bs, const ElBind *b, int q, size_t v)
   return basis_weight(bs, v) * (j < 3 ? b->rest[3 * v + (size_t)j] - bs->origin[j] : 1.0);
 }
 
-ElStatus el_basis_solve(ElBasis *bs, ElBind *b, ElProgress *progress, ElError *err)
+/* The constraint right-hand sides of basis columns q0 .. q0 + count - 1 into rhs (n x
+ * count rounded up to a multiple of 3, column-major; the columns past count are zero),
+ * three at a time through the deform buffers b->dc and b->rhs_con. */
+static void basis_rhs(const ElBasis *bs, ElBind *b, int q0, int count, double *rhs)
 {
   const ElPartition *part = &b->part;
-  const size_t nv = (size_t)bs->num_verts;
   const size_t nc = (size_t)part->num_con;
   const size_t n = (size_t)b->sys.n;
-  const int stride = 4 * bs->num_handles;
-  const int *uv = b->sys.unknown_verts;
-  const int num_solves = (stride + 2) / 3;
-  for (int s = 0; s < num_solves; s++) {
-    if (el_progress(progress, EL_STAGE_BASIS, (double)s / num_solves)) {
-      return el_progress_cancelled(err, EL_STAGE_BASIS);
-    }
+  for (int g = 0; g < count; g += 3) {
     for (int k = 0; k < 3; k++) {
-      const int q = 3 * s + k;
+      const int q = q0 + g + k;
       for (size_t c = 0; c < nc; c++) {
-        b->dc[(size_t)k * nc + c] = q < stride ?
+        b->dc[(size_t)k * nc + c] = g + k < count ?
                                         pattern_value(bs, b, q, (size_t)part->con_verts[c]) :
                                         0.0;
       }
     }
     el_system_constraint_rhs(&b->sys, part, b->dc, b->rhs_con);
-    ElIterativeResult res = {0, 0.0, 1};
-    const ElStatus st = el_bind_solve(b, b->rhs_con, b->sol, &res, err);
-    if (st != EL_OK) {
-      return st;
+    memcpy(rhs + (size_t)g * n, b->rhs_con, sizeof(double) * n * 3);
+  }
+}
+
+/* Basis columns per solve: all of them up to EL_BASIS_BLOCK (two handles), since a CHOLMOD
+ * solve reads the whole factor once whatever its column count (at 1M vertices the factor is
+ * 1.2 GB): one handle's 4 columns in one solve instead of two 3-column ones. */
+#define EL_BASIS_BLOCK 8
+
+ElStatus el_basis_solve(ElBasis *bs, ElBind *b, ElProgress *progress, ElError *err)
+{
+  const size_t n = (size_t)b->sys.n;
+  const int stride = 4 * bs->num_handles;
+  const int *uv = b->sys.unknown_verts;
+  const int block = b->direct.kind == EL_DIRECT_CHOLMOD ?
+                        (stride < EL_BASIS_BLOCK ? stride : EL_BASIS_BLOCK) :
+                        3;
+  const size_t cols = 3 * (size_t)((block + 2) / 3);
+  double *rhs = malloc(sizeof(double) * (n > 0 ? n : 1) * cols);
+  double *sol = malloc(sizeof(double) * (n > 0 ? n : 1) * cols);
+  if (rhs == NULL || sol == NULL) {
+    free(rhs);
+    free(sol);
+    return el_error_set(err,
+                        EL_ERR_NO_MEMORY,
+                        "out of memory allocating the basis solve (%zu bytes)",
+                        2 * sizeof(double) * n * cols);
+  }
+  ElStatus st = EL_OK;
+  for (int q0 = 0; q0 < stride && st == EL_OK; q0 += block) {
+    if (el_progress(progress, EL_STAGE_BASIS, (double)q0 / stride)) {
+      st = el_progress_cancelled(err, EL_STAGE_BASIS);
+      break;
     }
-    for (int k = 0; k < 3; k++) {
-      const int q = 3 * s + k;
-      if (q >= stride) {
-        break;
-      }
-      const double *col = b->sol + (size_t)k * n;
+    const int count = stride - q0 < block ? stride - q0 : block;
+    basis_rhs(bs, b, q0, count, rhs);
+    if (b->direct.kind == EL_DIRECT_CHOLMOD) {
+      st = el_direct_solve_block(&b->direct, rhs, sol, count, &b->cc, err);
+    }
+    else {
+      ElIterativeResult res = {0, 0.0, 1};
+      st = el_bind_solve(b, rhs, sol, &res, err);
+    }
+    for (int k = 0; k < count && st == EL_OK; k++) {
+      const double *col = sol + (size_t)k * n;
       for (size_t i = 0; i < n; i++) {
-        bs->rows[(size_t)uv[i] * (size_t)stride + (size_t)q] = (float)col[i];
+        bs->rows[(size_t)uv[i] * (size_t)stride + (size_t)(q0 + k)] = (float)col[i];
       }
     }
   }
+  free(rhs);
+  free(sol);
+  if (st != EL_OK) {
+    return st;
+  }
+  const ElPartition *part = &b->part;
+  const size_t nv = (size_t)bs->num_verts;
   /* vertices that take their target (hard constrained, loose constrained) */
   for (size_t v = 0; v < nv; v++) {
     if (bs->role[v] == EL_ROLE_HANDLE && (!bs->soft || part->vert_slot[v] < 0)) {

@@ -243,7 +243,8 @@ static ElStatus bind_build(
   }
   BIND_STEP(EL_STAGE_TOPOLOGY, 1.0);
   BIND_STEP(EL_STAGE_OPERATORS, 0.0);
-  st = el_detail_setup(&b->detail, &topo, mesh->rest_co, params, &b->part, &A, &K, &b->cc, &e);
+  st = el_detail_setup(
+      &b->detail, &topo, mesh->rest_co, params, &b->part, &progress, &A, &K, &b->cc, &e);
   if (st != EL_OK) {
     goto fail;
   }

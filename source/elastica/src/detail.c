@@ -131,11 +131,50 @@ static double active_bbox_diagonal(const ElPartition *part, const double *rest)
               (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
 
+/* The energy operator of params and, if r_L, its Laplacian (caller frees both); progress
+ * (stage OPERATORS) between the two. */
+static ElStatus detail_energy(const ElTopology *topo,
+                              const double *rest,
+                              const ElParams *params,
+                              ElProgress *progress,
+                              cholmod_sparse **r_A,
+                              cholmod_sparse **r_L,
+                              cholmod_common *cc,
+                              ElError *err)
+{
+  *r_A = NULL;
+  cholmod_sparse *L = el_energy_laplacian(topo, rest, params, cc, err);
+  if (L == NULL) {
+    return err && err->status != EL_OK ?
+               err->status :
+               el_error_set(err, EL_ERR_FACTORIZATION, "building the Laplacian failed");
+  }
+  if (el_progress(progress, EL_STAGE_OPERATORS, 0.25)) {
+    cholmod_l_free_sparse(&L, cc);
+    return el_progress_cancelled(err, EL_STAGE_OPERATORS);
+  }
+  *r_A = el_energy_from_laplacian(topo, rest, params, L, cc, err);
+  if (*r_A == NULL) {
+    cholmod_l_free_sparse(&L, cc);
+    return err && err->status != EL_OK ?
+               err->status :
+               el_error_set(err, EL_ERR_FACTORIZATION, "building the energy operator failed");
+  }
+  if (r_L != NULL) {
+    *r_L = L;
+  }
+  else {
+    cholmod_l_free_sparse(&L, cc);
+  }
+  return EL_OK;
+}
+
 ElStatus el_detail_setup(ElDetailState *ds,
                          const ElTopology *topo,
                          const double *rest,
                          const ElParams *params,
                          const ElPartition *part,
+                         ElProgress *progress,
                          cholmod_sparse **r_A,
                          cholmod_sparse **r_K,
                          cholmod_common *cc,
@@ -149,11 +188,9 @@ ElStatus el_detail_setup(ElDetailState *ds,
   ElStatus st = EL_OK;
   cholmod_sparse *A = NULL, *L = NULL, *K = NULL;
   if (ds->mode == EL_DETAIL_NONE) {
-    A = el_build_energy(topo, rest, params, NULL, cc, err);
-    if (A == NULL) {
-      return err && err->status != EL_OK ?
-                 err->status :
-                 el_error_set(err, EL_ERR_FACTORIZATION, "building the energy operator failed");
+    st = detail_energy(topo, rest, params, progress, &A, NULL, cc, err);
+    if (st != EL_OK) {
+      return st;
     }
     *r_A = *r_K = A;
     return EL_OK;
@@ -163,11 +200,8 @@ ElStatus el_detail_setup(ElDetailState *ds,
     goto fail;
   }
   if (ds->mode == EL_DETAIL_DEND) {
-    A = el_build_energy(topo, rest, params, &L, cc, err);
-    if (A == NULL || L == NULL) {
-      st = err && err->status != EL_OK ?
-               err->status :
-               el_error_set(err, EL_ERR_FACTORIZATION, "building the energy operator failed");
+    st = detail_energy(topo, rest, params, progress, &A, &L, cc, err);
+    if (st != EL_OK) {
       goto fail;
     }
     st = el_dend_setup(ds, topo, rest, A, L, part, params->detail_strength, &K, cc, err);

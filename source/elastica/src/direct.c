@@ -13,13 +13,14 @@
  * -> EL_ERR_SINGULAR. Out of memory -> EL_ERR_NO_MEMORY with the size CHOLMOD/UMFPACK
  * estimated; the caller (bind.c) may then fall back to the iterative solver.
  *
- * Ordering: the CHOLMOD analysis is run once per fill-reducing ordering tried (AMD, then
- * METIS where CHOLMOD was built with it, as Debian's is; an ordering it lacks reports
- * CHOLMOD_NOT_INSTALLED and is skipped) and the symbolic factor with the
- * fewest predicted nonzeros is kept (ties: the earlier one), reported in ElDirect.orderings.
- * The orderings are deterministic (METIS starts its random numbers at a fixed value), so the
- * choice is the same on every machine. Progress (stage ORDERING) is reported between the
- * orderings.
+ * Ordering: the CHOLMOD analysis is run once per fill-reducing ordering tried (AMD on
+ * systems up to EL_AMD_MAX_UNKNOWNS unknowns, then the nested dissection of dissect.c where
+ * CHOLMOD was built with METIS, as Debian's is; an ordering it lacks reports
+ * CHOLMOD_NOT_INSTALLED and is skipped) and the symbolic factor with the fewest predicted
+ * nonzeros is kept (ties: the earlier one), reported in ElDirect.orderings. The orderings
+ * are deterministic (METIS starts its random numbers at a fixed value), so the choice is
+ * the same on every machine. Progress (stage ORDERING) is reported between the orderings
+ * and between the dissection's METIS calls.
  *
  * Solves: CHOLMOD solves the three coordinates at once (n x 3 dense right-hand side) with
  * cholmod_l_solve2 and the X/Y/E workspaces allocated by the warm-up solve done here, so
@@ -65,14 +66,48 @@ void el_direct_free(ElDirect *d, cholmod_common *cc)
 
 /* ---- CHOLMOD -------------------------------------------------------------------------- */
 
-/* Returns EL_OK, or sets *r_not_posdef and returns EL_ERR_FACTORIZATION when the matrix is
- * not positive definite (the caller then tries UMFPACK). */
-/* The orderings tried, in this order (EL_ORDERING_* and CHOLMOD's codes). NESDIS is not
- * among them: on the bars of bench/ (100k, 1M vertices) it predicted a factor only 3 %
- * smaller than METIS's for 1.5 times METIS's analysis time (bench/README.md). */
-#define EL_NUM_ORDERINGS 2
-static const int ordering_el[EL_NUM_ORDERINGS] = {EL_ORDERING_AMD, EL_ORDERING_METIS};
-static const int ordering_cholmod[EL_NUM_ORDERINGS] = {CHOLMOD_AMD, CHOLMOD_METIS};
+/* The orderings tried (EL_ORDERING_*; bench/README.md has the measurements):
+ *  - AMD (CHOLMOD's analysis with AMD), on systems of at most EL_AMD_MAX_UNKNOWNS unknowns.
+ *    Above that it was never the smaller factor on the bars of bench/ (1.3 times the
+ *    dissection's nonzeros at 100k vertices, 1.5 times at 1M, the gap growing with the
+ *    size), and its one call (2.7 s at 1M) would hold a cancel for longer than 2 s;
+ *  - nested dissection (dissect.c) where CHOLMOD has METIS (Debian's has): reported as METIS
+ *    when the system has at most EL_DISSECT_LEAF unknowns (then it is one METIS_NodeND call),
+ *    as DISSECT above. Its permutation goes to cholmod_l_analyze_p (ordering GIVEN, one
+ *    method: CHOLMOD tries nothing else; it postorders the elimination tree as usual).
+ * The symbolic factor with the fewest predicted nonzeros is kept (ties: the earlier one). */
+#define EL_AMD_MAX_UNKNOWNS 300000
+#define EL_DISSECT_LEAF 32768
+
+static cholmod_factor *analyze_amd(cholmod_sparse *view, cholmod_common *cc)
+{
+  cc->nmethods = 1;
+  cc->method[0].ordering = CHOLMOD_AMD;
+  return cholmod_l_analyze(view, cc);
+}
+
+/* NULL with cc->status on failure or cancel (*r_cancelled). */
+static cholmod_factor *analyze_dissect(cholmod_sparse *view,
+                                       ElProgress *progress,
+                                       double within_lo,
+                                       cholmod_common *cc,
+                                       int *r_cancelled)
+{
+  const size_t n = view->ncol;
+  SuiteSparse_long *perm = malloc(sizeof(SuiteSparse_long) * (n > 0 ? n : 1));
+  if (perm == NULL) {
+    cc->status = CHOLMOD_OUT_OF_MEMORY;
+    return NULL;
+  }
+  cholmod_factor *L = NULL;
+  if (el_dissect_order(view, EL_DISSECT_LEAF, progress, within_lo, 0.95, perm, r_cancelled, cc)) {
+    cc->nmethods = 1;
+    cc->method[0].ordering = CHOLMOD_GIVEN;
+    L = cholmod_l_analyze_p(view, perm, NULL, 0, cc);
+  }
+  free(perm);
+  return L;
+}
 
 /* d->L = the symbolic factor of the best ordering; NULL with cc->status on failure (or
  * cancel: *r_cancelled). */
@@ -81,28 +116,31 @@ static void direct_analyze(
 {
   *r_cancelled = 0;
   const int saved_nmethods = cc->nmethods, saved_ordering = cc->method[0].ordering;
+  const int try_amd = d->n <= EL_AMD_MAX_UNKNOWNS;
+  const double dissect_from = try_amd ? 0.2 : 0.0;
   double best_lnz = 0.0;
   int fatal_status = CHOLMOD_OK;
   d->num_orderings = 0;
-  for (int m = 0; m < EL_NUM_ORDERINGS; m++) {
-    if (el_progress(progress, EL_STAGE_ORDERING, (double)m / EL_NUM_ORDERINGS)) {
+  for (int m = try_amd ? 0 : 1; m < 2 && !*r_cancelled; m++) {
+    if (el_progress(progress, EL_STAGE_ORDERING, m == 0 ? 0.0 : dissect_from)) {
       *r_cancelled = 1;
       break;
     }
-    cc->nmethods = 1;
-    cc->method[0].ordering = ordering_cholmod[m];
     cc->status = CHOLMOD_OK;
     const double t0 = el_now_seconds();
-    cholmod_factor *L = cholmod_l_analyze(view, cc);
+    cholmod_factor *L = m == 0 ? analyze_amd(view, cc) :
+                                 analyze_dissect(view, progress, dissect_from, cc, r_cancelled);
     const double seconds = el_now_seconds() - t0;
     if (L == NULL) {
       if (cc->status == CHOLMOD_OUT_OF_MEMORY) {
         fatal_status = cc->status;
       }
-      continue; /* not installed or failed: try the next one */
+      continue; /* cancelled, not installed or failed */
     }
     const double lnz = cc->lnz;
-    d->orderings_tried[d->num_orderings] = ordering_el[m];
+    const int name = m == 0 ? EL_ORDERING_AMD :
+                              (d->n <= EL_DISSECT_LEAF ? EL_ORDERING_METIS : EL_ORDERING_DISSECT);
+    d->orderings_tried[d->num_orderings] = name;
     d->ordering_lnz[d->num_orderings] = lnz;
     d->ordering_seconds[d->num_orderings] = seconds;
     d->num_orderings++;
@@ -112,7 +150,7 @@ static void direct_analyze(
       }
       d->L = L;
       best_lnz = lnz;
-      d->ordering_chosen = ordering_el[m];
+      d->ordering_chosen = name;
     }
     else {
       cholmod_l_free_factor(&L, cc);
@@ -327,6 +365,35 @@ ElStatus el_direct_solve(
   return el_error_set(err, EL_ERR_INVALID_ARGUMENT, "no factorization to solve with");
 }
 
+ElStatus el_direct_solve_block(
+    ElDirect *d, const double *rhs, double *sol, int ncols, cholmod_common *cc, ElError *err)
+{
+  const size_t n = (size_t)d->n;
+  if (n == 0 || ncols <= 0) {
+    return EL_OK;
+  }
+  if (d->kind != EL_DIRECT_CHOLMOD) {
+    return el_error_set(err, EL_ERR_INVALID_ARGUMENT, "no CHOLMOD factor to solve with");
+  }
+  cholmod_dense B;
+  memset(&B, 0, sizeof(B));
+  B.nrow = n;
+  B.ncol = (size_t)ncols;
+  B.nzmax = n * (size_t)ncols;
+  B.d = n;
+  B.x = (void *)rhs; /* read only */
+  B.xtype = CHOLMOD_REAL;
+  B.dtype = CHOLMOD_DOUBLE;
+  cholmod_dense *X = cholmod_l_solve(CHOLMOD_A, d->L, &B, cc);
+  if (X == NULL) {
+    return el_cholmod_error(
+        cc, err, "solving the %lld x %lld system for %d columns", d->n, d->n, ncols);
+  }
+  memcpy(sol, X->x, sizeof(double) * n * (size_t)ncols);
+  cholmod_l_free_dense(&X, cc);
+  return EL_OK;
+}
+
 const char *el_ordering_name(int ordering)
 {
   switch (ordering) {
@@ -336,6 +403,8 @@ const char *el_ordering_name(int ordering)
       return "METIS";
     case EL_ORDERING_NESDIS:
       return "NESDIS";
+    case EL_ORDERING_DISSECT:
+      return "DISSECT";
     default:
       return "none";
   }

@@ -9,8 +9,9 @@
  *                     G_i = max(H_i^2 - K_i, 0) of the rest mesh (curvature.c),
  *                     s_i = L_ii / Lvor_ii, Lvor the cotangent/Voronoi Laplacian
  *                     (s_i = 1 if either diagonal is 0; s_i = 1 when L is Lvor).
- * All results are real, packed, sorted, stype 0. Products use cholmod_l_ssmult, sums
- * cholmod_l_add, row scaling cholmod_l_scale.
+ * All results are real, packed, sorted, stype 0. Products use el_sparse_product (product.c:
+ * the bits of cholmod_l_ssmult, sorted without its two transposes), sums cholmod_l_add, row
+ * scaling cholmod_l_scale.
  */
 #include "internal.h"
 
@@ -87,12 +88,11 @@ fail:
   return NULL;
 }
 
-cholmod_sparse *el_build_energy(const ElTopology *topo,
-                                const double *co,
-                                const ElParams *params,
-                                cholmod_sparse **r_L,
-                                cholmod_common *cc,
-                                ElError *err)
+cholmod_sparse *el_energy_laplacian(const ElTopology *topo,
+                                    const double *co,
+                                    const ElParams *params,
+                                    cholmod_common *cc,
+                                    ElError *err)
 {
   if (topo == NULL || co == NULL || params == NULL || cc == NULL) {
     el_error_set(err,
@@ -116,6 +116,16 @@ cholmod_sparse *el_build_energy(const ElTopology *topo,
     cholmod_l_free_sparse(&L, cc);
     return NULL;
   }
+  return L;
+}
+
+cholmod_sparse *el_energy_from_laplacian(const ElTopology *topo,
+                                         const double *co,
+                                         const ElParams *params,
+                                         cholmod_sparse *L,
+                                         cholmod_common *cc,
+                                         ElError *err)
+{
   cholmod_sparse *A = NULL, *LL = NULL, *GL = NULL;
   const char *what = "building the energy operator";
   switch (params->energy) {
@@ -123,10 +133,10 @@ cholmod_sparse *el_build_energy(const ElTopology *topo,
       A = add_scaled(L, L, -1.0, 0.0, cc);
       break;
     case EL_ENERGY_BENDING:
-      A = cholmod_l_ssmult(L, L, 0, 1, 1, cc);
+      A = el_sparse_product(L, L, cc);
       break;
     case EL_ENERGY_COMBINED:
-      LL = cholmod_l_ssmult(L, L, 0, 1, 1, cc);
+      LL = el_sparse_product(L, L, cc);
       if (LL != NULL) {
         A = add_scaled(L, LL, -params->stretch, params->bend, cc);
       }
@@ -134,10 +144,9 @@ cholmod_sparse *el_build_energy(const ElTopology *topo,
     case EL_ENERGY_TOTAL_CURVATURE:
       GL = curvature_term(topo, co, params->laplacian, L, cc, err);
       if (GL == NULL) {
-        cholmod_l_free_sparse(&L, cc);
         return NULL; /* err set */
       }
-      LL = cholmod_l_ssmult(L, L, 0, 1, 1, cc);
+      LL = el_sparse_product(L, L, cc);
       if (LL != NULL) {
         A = add_scaled(LL, GL, 1.0, -2.0, cc);
       }
@@ -148,16 +157,30 @@ cholmod_sparse *el_build_energy(const ElTopology *topo,
   if (A == NULL || !cholmod_l_drop(0.0, A, cc)) {
     el_cholmod_error(cc, err, "%s", what);
     cholmod_l_free_sparse(&A, cc);
-    cholmod_l_free_sparse(&L, cc);
     return NULL;
   }
-  if (r_L != NULL) {
+  el_error_clear(err);
+  return A;
+}
+
+cholmod_sparse *el_build_energy(const ElTopology *topo,
+                                const double *co,
+                                const ElParams *params,
+                                cholmod_sparse **r_L,
+                                cholmod_common *cc,
+                                ElError *err)
+{
+  cholmod_sparse *L = el_energy_laplacian(topo, co, params, cc, err);
+  if (L == NULL) {
+    return NULL;
+  }
+  cholmod_sparse *A = el_energy_from_laplacian(topo, co, params, L, cc, err);
+  if (A != NULL && r_L != NULL) {
     *r_L = L;
   }
   else {
     cholmod_l_free_sparse(&L, cc);
   }
-  el_error_clear(err);
   return A;
 }
 

@@ -114,13 +114,31 @@ ElStatus el_build_curvature(const ElTopology *topo,
                             double *r_area,
                             ElError *err);
 /* energy.c: A from L (see elastica.h). Also returns the Laplacian it used if r_L != NULL
- * (caller frees). */
+ * (caller frees). Its two steps, for a caller that reports progress between them:
+ * el_energy_laplacian (the Laplacian of params, exact zeros dropped) and
+ * el_energy_from_laplacian (A from that L; L is not freed). */
 cholmod_sparse *el_build_energy(const ElTopology *topo,
                                 const double *co,
                                 const ElParams *params,
                                 cholmod_sparse **r_L,
                                 cholmod_common *cc,
                                 ElError *err);
+cholmod_sparse *el_energy_laplacian(const ElTopology *topo,
+                                    const double *co,
+                                    const ElParams *params,
+                                    cholmod_common *cc,
+                                    ElError *err);
+cholmod_sparse *el_energy_from_laplacian(const ElTopology *topo,
+                                         const double *co,
+                                         const ElParams *params,
+                                         cholmod_sparse *L,
+                                         cholmod_common *cc,
+                                         ElError *err);
+/* product.c: A B, sorted, real, stype 0: the bits of cholmod_l_ssmult(A, B, 0, 1, 1)
+ * without its sorting transposes. NULL with cc->status on failure. */
+cholmod_sparse *el_sparse_product(const cholmod_sparse *A,
+                                  const cholmod_sparse *B,
+                                  cholmod_common *cc);
 /* csc.c: position of `value` in the sorted range arr[lo .. hi), or -1 (binary search). */
 SuiteSparse_long el_sorted_find(const SuiteSparse_long *arr,
                                 SuiteSparse_long lo,

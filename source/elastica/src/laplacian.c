@@ -3,10 +3,11 @@
  *
  * Convention (elastica.h): L_ij is the edge weight of the discretization, L_ii is minus
  * the sum of the off-diagonal entries of row i, so every row sums to zero (L * 1 = 0).
- * The output is an n x n cholmod_sparse (real, packed, sorted, stype 0) assembled from a
- * cholmod_triplet (duplicates summed). Rows and columns of loose vertices (in no used
- * triangle) are empty; unused triangles (a repeated index or a zero-length edge,
- * topology.c) are skipped, so the zero-length guards below are only a second line.
+ * The output is an n x n cholmod_sparse (real, packed, sorted, stype 0), assembled in place
+ * (see Assembly below: the values of a triplet assembly, duplicates summed in order). Rows and
+ * columns of loose vertices (in no used triangle) are empty; unused triangles (a repeated index or
+ * a zero-length edge, topology.c) are skipped, so the zero-length guards below are only a second
+ * line.
  *
  *   CONSTANT        L_ij = 1 for every unique edge, L_ii = -deg(i)            (42)
  *   UMBRELLA        L_ij = 1 / deg(i), L_ii = -1                               (44)
@@ -37,24 +38,82 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #define EDGE_FLOOR 1.0e-6
 
+/* L is assembled in place: its pattern (every vertex's sorted neighbours, and the vertex
+ * itself if it is in a used triangle) is laid out first, each weight is added at its
+ * position (binary search in the column), and the positions no weight reached are removed
+ * at the end. The sums are made in the order of the calls to put, as CHOLMOD's
+ * cholmod_l_triplet_to_sparse sums the duplicates of a triplet list in list order, so the
+ * values are the bits of that assembly, without its list of 6 entries per triangle and its
+ * two sorting passes (at 1M vertices: 300 MB and 2.4 s, against 0.7 s here). */
 typedef struct Assembly {
-  cholmod_triplet *T;
-  double *diag; /* accumulates -sum_j L_ij per row */
+  cholmod_sparse *L;
+  unsigned char *touched; /* per stored position: a weight was added there */
+  double *diag;           /* accumulates -sum_j L_ij per row */
 } Assembly;
 
 static void put(Assembly *a, int i, int j, double w)
 {
-  cholmod_triplet *T = a->T;
-  SuiteSparse_long *ti = T->i, *tj = T->j;
-  double *tx = T->x;
-  ti[T->nnz] = i;
-  tj[T->nnz] = j;
-  tx[T->nnz] = w;
-  T->nnz++;
+  const SuiteSparse_long *Lp = a->L->p, *Li = a->L->i;
+  const SuiteSparse_long q = el_sorted_find(Li, Lp[j], Lp[j + 1], i);
+  if (q < 0) {
+    return; /* not reached: the two vertices of a weight share a triangle */
+  }
+  double *Lx = a->L->x;
+  Lx[q] += w;
+  a->touched[q] = 1;
   a->diag[i] -= w;
+}
+
+/* The pattern of L (see above) into a->L, values 0. */
+static void lay_out(const ElTopology *topo, Assembly *a)
+{
+  SuiteSparse_long *Lp = a->L->p, *Li = a->L->i;
+  SuiteSparse_long q = 0;
+  for (int j = 0; j < topo->num_verts; j++) {
+    Lp[j] = q;
+    int self = topo->component[j] >= 0;
+    for (int p = topo->vert_adj_start[j]; p < topo->vert_adj_start[j + 1]; p++) {
+      const int i = topo->vert_adj[p];
+      if (self && i > j) {
+        Li[q++] = j;
+        self = 0;
+      }
+      Li[q++] = i;
+    }
+    if (self) {
+      Li[q++] = j;
+    }
+  }
+  Lp[topo->num_verts] = q;
+}
+
+/* Sets the diagonal and keeps only the positions that were reached. */
+static void finish(const ElTopology *topo, Assembly *a)
+{
+  SuiteSparse_long *Lp = a->L->p, *Li = a->L->i;
+  double *Lx = a->L->x;
+  SuiteSparse_long out = 0, start = 0;
+  for (int j = 0; j < topo->num_verts; j++) {
+    const SuiteSparse_long end = Lp[j + 1];
+    for (SuiteSparse_long q = start; q < end; q++) {
+      if (Li[q] == j) {
+        Lx[q] = a->diag[j];
+        a->touched[q] = 1;
+      }
+      if (a->touched[q]) {
+        Li[out] = Li[q];
+        Lx[out] = Lx[q];
+        out++;
+      }
+    }
+    start = end;
+    Lp[j + 1] = out;
+  }
+  Lp[0] = 0;
 }
 
 static void graph_weights(const ElTopology *topo, const double *co, ElLaplacian type, Assembly *a)
@@ -167,33 +226,36 @@ cholmod_sparse *el_build_laplacian(
   }
   /* el_topology_build has checked that a triangle of non-zero area exists */
   const int nv = topo->num_verts;
-  const int graph = (type == EL_LAPLACIAN_CONSTANT || type == EL_LAPLACIAN_UMBRELLA ||
-                     type == EL_LAPLACIAN_FUJIWARA);
-  const size_t off = graph ? (size_t)topo->vert_adj_start[nv] : 6 * (size_t)topo->num_tris;
-  const size_t nnz_max = off + (size_t)nv;
+  const size_t nnz_max = (size_t)topo->vert_adj_start[nv] + (size_t)nv;
 
   Assembly a;
   a.diag = calloc((size_t)nv, sizeof(double));
+  a.touched = calloc(nnz_max > 0 ? nnz_max : 1, 1);
   double *area = NULL;
   if (type == EL_LAPLACIAN_COTAN_VORONOI) {
     area = malloc((size_t)nv * sizeof(double));
   }
-  if (a.diag == NULL || (type == EL_LAPLACIAN_COTAN_VORONOI && area == NULL)) {
+  if (a.diag == NULL || a.touched == NULL ||
+      (type == EL_LAPLACIAN_COTAN_VORONOI && area == NULL)) {
     free(a.diag);
+    free(a.touched);
     free(area);
     el_error_set(err,
                  EL_ERR_NO_MEMORY,
                  "out of memory building the Laplacian (%zu bytes of work arrays)",
-                 2 * (size_t)nv * sizeof(double));
+                 2 * (size_t)nv * sizeof(double) + nnz_max);
     return NULL;
   }
-  a.T = cholmod_l_allocate_triplet((size_t)nv, (size_t)nv, nnz_max, 0, CHOLMOD_REAL, cc);
-  if (a.T == NULL) {
+  a.L = cholmod_l_allocate_sparse((size_t)nv, (size_t)nv, nnz_max, 1, 1, 0, CHOLMOD_REAL, cc);
+  if (a.L == NULL) {
     free(a.diag);
+    free(a.touched);
     free(area);
     el_cholmod_error(cc, err, "allocating the Laplacian");
     return NULL;
   }
+  lay_out(topo, &a);
+  memset(a.L->x, 0, sizeof(double) * nnz_max);
 
   switch (type) {
     case EL_LAPLACIAN_CONSTANT:
@@ -212,25 +274,11 @@ cholmod_sparse *el_build_laplacian(
       mean_value_weights(topo, co, &a);
       break;
   }
-  for (int i = 0; i < nv; i++) {
-    if (topo->component[i] >= 0) {
-      SuiteSparse_long *ti = a.T->i, *tj = a.T->j;
-      double *tx = a.T->x;
-      ti[a.T->nnz] = i;
-      tj[a.T->nnz] = i;
-      tx[a.T->nnz] = a.diag[i];
-      a.T->nnz++;
-    }
-  }
+  finish(topo, &a);
   free(a.diag);
+  free(a.touched);
   free(area);
-
-  cholmod_sparse *L = cholmod_l_triplet_to_sparse(a.T, 0, cc);
-  cholmod_l_free_triplet(&a.T, cc);
-  if (L == NULL) {
-    el_cholmod_error(cc, err, "assembling the Laplacian");
-    return NULL;
-  }
+  cholmod_sparse *L = a.L;
   el_error_clear(err);
   return L;
 }

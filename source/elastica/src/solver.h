@@ -43,6 +43,7 @@ typedef struct ElThreads {
 } ElThreads;
 typedef struct ElThreadsSaved {
   int blas, omp; /* the counts before el_threads_pin (0: not known) */
+  int levels;    /* OpenMP's max active levels before it (-1: not changed) */
 } ElThreadsSaved;
 /* The fixed thread count of the engine's CHOLMOD/BLAS calls (factorization and solves):
  * one, so that results do not depend on the machine (see threads.c). */
@@ -173,6 +174,23 @@ void el_system_constraint_rhs(const ElSystem *sys,
                               const double *dc,
                               double *rhs);
 
+/* ---- dissect.c: the nested dissection ordering ----------------------------------------- */
+
+/* perm (M->ncol entries) = a fill-reducing ordering of the graph of M's upper triangle
+ * (stype 1 view of M): METIS vertex separators until the parts have at most leaf_max
+ * nodes, each part then ordered by METIS_NodeND; separators after the parts they split.
+ * Progress: stage ORDERING from within_lo to within_hi, before every METIS call.
+ * Returns 1 on success; 0 with cc->status set on failure (CHOLMOD_NOT_INSTALLED without
+ * METIS) or with *r_cancelled = 1 when the callback cancelled. */
+int el_dissect_order(const cholmod_sparse *M,
+                     SuiteSparse_long leaf_max,
+                     ElProgress *progress,
+                     double within_lo,
+                     double within_hi,
+                     SuiteSparse_long *perm,
+                     int *r_cancelled,
+                     cholmod_common *cc);
+
 /* ---- direct.c: factor once, solve without allocation ---------------------------------- */
 
 typedef enum ElDirectKind {
@@ -226,6 +244,10 @@ ElStatus el_direct_factor_watched(ElDirect *d,
 /* sol = A^-1 rhs for the three columns (n x 3, column-major). Never allocates. */
 ElStatus el_direct_solve(
     ElDirect *d, const double *rhs, double *sol, cholmod_common *cc, ElError *err);
+/* sol = A^-1 rhs for ncols columns (n x ncols, column-major) of a CHOLMOD factor, in one
+ * solve; allocates (bind-time use: the basis). */
+ElStatus el_direct_solve_block(
+    ElDirect *d, const double *rhs, double *sol, int ncols, cholmod_common *cc, ElError *err);
 void el_direct_free(ElDirect *d, cholmod_common *cc);
 
 /* umfpack_error.c: the one translation of a failed UMFPACK call (its status, and its Info
@@ -344,12 +366,14 @@ typedef struct ElDetailState {
  * penalties) and r_K (the matrix that is reduced or penalized), r_K == r_A except for DEND;
  * the caller frees both (once if equal). NONE: the linear energy; DEND: A the energy, K =
  * A + strength L^T L; ARAP / SR-ARAP: A = K = W. Everything a deform needs is allocated
- * here. On failure frees what it made. */
+ * here. Progress (stage OPERATORS, may cancel: EL_ERR_CANCELLED) between the Laplacian and
+ * the energy. On failure frees what it made. */
 ElStatus el_detail_setup(ElDetailState *ds,
                          const ElTopology *topo,
                          const double *rest,
                          const ElParams *params,
                          const ElPartition *part,
+                         ElProgress *progress,
                          cholmod_sparse **r_A,
                          cholmod_sparse **r_K,
                          cholmod_common *cc,

@@ -9,6 +9,16 @@
  * el_threads_restore puts it back. A fixed count makes CHOLMOD's results independent of
  * the caller's settings and the machine's core count (issue: deterministic evaluation).
  *
+ * CHOLMOD's supernodal factorization also has OpenMP loops of its own (clearing and
+ * assembling each supernode's columns) that ask for 4 threads with a num_threads clause,
+ * which the team size set above does not limit. Their results do not depend on the thread
+ * count (every entry is written by one iteration), but on 2 cores 4 threads per supernode
+ * cost more than they give: pinned to one thread, the 300k-vertex bar's factorization took
+ * 2.8 s instead of 3.3-4.5 s (loaded machine, same bits). So a pin to one thread also sets
+ * the calling thread's max-active-levels to 0, which makes every parallel region inactive
+ * (one thread) whatever its clause; it is a per-thread setting like the team size (checked
+ * with libgomp: another thread keeps its own), restored afterwards.
+ *
  * The OpenBLAS controls are looked up once per handle (el_threads_init, at bind): dlsym of
  * a missing symbol sets a dlerror string, which allocates; a deform only calls the
  * pointers it found.
@@ -35,7 +45,7 @@ void el_threads_init(ElThreads *t)
 
 ElThreadsSaved el_threads_pin(const ElThreads *t, int count)
 {
-  ElThreadsSaved s = {0, 0};
+  ElThreadsSaved s = {0, 0, -1};
   if (t->blas_get != NULL) {
     s.blas = t->blas_get();
     if (s.blas != count) {
@@ -46,6 +56,12 @@ ElThreadsSaved el_threads_pin(const ElThreads *t, int count)
   s.omp = omp_get_max_threads();
   if (s.omp != count) {
     omp_set_num_threads(count);
+  }
+  if (count <= 1) {
+    s.levels = omp_get_max_active_levels();
+    if (s.levels != 0) {
+      omp_set_max_active_levels(0);
+    }
   }
 #endif
   return s;
@@ -59,6 +75,9 @@ void el_threads_restore(const ElThreads *t, ElThreadsSaved saved)
 #ifdef _OPENMP
   if (saved.omp > 0 && omp_get_max_threads() != saved.omp) {
     omp_set_num_threads(saved.omp);
+  }
+  if (saved.levels >= 0 && omp_get_max_active_levels() != saved.levels) {
+    omp_set_max_active_levels(saved.levels);
   }
 #endif
 }
