@@ -4,8 +4,10 @@
  * bar-1M: same slabs, bending energy, cotan Laplacian, hard constraints, the handle twisted
  * about z). One run; times are medians of --reps repetitions (the general path: of
  * min(reps, 3)); there is no pass/fail. Per case it reports:
- *   - the bind and its stages (from the progress callback), the orderings CHOLMOD tried
- *     with their predicted factor nonzeros and the one chosen, the basis memory;
+ *   - the bind and its stages (from the progress callback), the longest wait between two
+ *     progress calls outside the factorization (how long a cancel can take), the peak
+ *     resident memory after the bind, the orderings tried with their predicted factor
+ *     nonzeros and the one chosen, the basis memory;
  *   - fast: el_deform_handles with the constrained inputs at rest (the affine basis);
  *   - general: el_deform_handles with one fixed input moved (a prefactored solve);
  *   - memcpy: copying basis + rest + output bytes (the data the fast path streams), the
@@ -19,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 
 #include "elastica.h"
 #include "meshgen.h"
@@ -27,6 +30,9 @@
 #include "transform.h"
 
 int bench_realtime_main(int argc, char **argv);
+
+static const char *stage_word[EL_BIND_STAGE_COUNT] = {
+    "topology", "operators", "ordering", "factorization", "basis"};
 
 static int rt_cmp(const void *a, const void *b)
 {
@@ -44,6 +50,10 @@ typedef struct StageClock {
   double t0;
   double start[EL_BIND_STAGE_COUNT + 1];
   int last;
+  double prev_t;      /* time of the previous call */
+  int prev_stage;     /* its stage (-1 before the first) */
+  double max_wait;    /* longest time between two calls, factorization excluded */
+  int max_wait_stage; /* the stage that ran then */
 } StageClock;
 
 static int rt_progress(void *user, ElBindStage stage, double fraction)
@@ -54,6 +64,16 @@ static int rt_progress(void *user, ElBindStage stage, double fraction)
     c->last++;
     c->start[c->last] = t;
   }
+  /* the wait since the previous call is spent in the previous call's stage; a cancel
+   * there takes effect at this call */
+  const int ran = c->prev_stage < 0 ? (int)stage : c->prev_stage;
+  const double wait = t - (c->prev_stage < 0 ? c->t0 : c->prev_t);
+  if (ran != EL_STAGE_FACTORIZATION && wait > c->max_wait) {
+    c->max_wait = wait;
+    c->max_wait_stage = ran;
+  }
+  c->prev_t = t;
+  c->prev_stage = (int)stage;
   (void)fraction;
   return 0;
 }
@@ -63,6 +83,9 @@ typedef struct RtResult {
   char msg[256];
   int nv, handles;
   double bind_s, stage_s[EL_BIND_STAGE_COUNT];
+  double max_wait;    /* longest wait between progress calls outside the factorization */
+  int max_wait_stage; /* in this stage */
+  double rss_mb;      /* peak resident memory after the bind (of the whole run so far) */
   ElBindInfo bi;
   double fast_s, fast1_s, general_s, memcpy_s, memcpy_mb, max_rel;
   int threads;
@@ -171,6 +194,7 @@ static void rt_case(long verts, int reps, RtResult *r)
   StageClock clock;
   memset(&clock, 0, sizeof(clock));
   clock.last = -1;
+  clock.prev_stage = -1;
   p.progress = rt_progress;
   p.progress_user = &clock;
   ElError e;
@@ -185,6 +209,11 @@ static void rt_case(long verts, int reps, RtResult *r)
     goto done;
   }
   clock.start[EL_BIND_STAGE_COUNT] = t1;
+  r->max_wait = clock.max_wait;
+  r->max_wait_stage = clock.max_wait_stage;
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  r->rss_mb = (double)ru.ru_maxrss / 1024.0;
   for (int s = 0; s < EL_BIND_STAGE_COUNT; s++) {
     r->stage_s[s] = clock.start[s + 1] - clock.start[s];
   }
@@ -296,15 +325,17 @@ int bench_realtime_main(int argc, char **argv)
   printf("Bending, cotan, hard, 1 handle twisted 90 degrees about z. Times in ms.\n\n");
   printf(
       "| case | vertices | threads | bind (s) | topology / operators / ordering / "
-      "factorization / basis (s) | orderings tried (factor nnz, time) -> chosen | basis (MB) | "
+      "factorization / basis (s) | longest wait between progress calls, factorization "
+      "excluded (s) | bind peak RSS (MB) | orderings tried (factor nnz, time) -> chosen | basis "
+      "(MB) | "
       "fast | fast, 1 thread | general | memcpy (MB) | memcpy | fast / memcpy | general / fast | "
       "fast vs "
       "el_deform / diag |\n");
-  printf("|---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  printf("|---|---:|---:|---:|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (int c = 0; c < ncases; c++) {
     const RtResult *r = &res[c];
     if (!r->ok) {
-      printf("| %s | %d | failed: %s |||||||||||\n", names[c], r->nv, r->msg);
+      printf("| %s | %d | failed: %s |||||||||||||\n", names[c], r->nv, r->msg);
       continue;
     }
     char ord[160] = "";
@@ -320,7 +351,8 @@ int bench_realtime_main(int argc, char **argv)
       strncat(ord, one, sizeof(ord) - strlen(ord) - 1);
     }
     printf(
-        "| %s | %d | %d | %.2f | %.2f / %.2f / %.2f / %.2f / %.2f | %s -> %s | %.1f | %.3f | "
+        "| %s | %d | %d | %.2f | %.2f / %.2f / %.2f / %.2f / %.2f | %.2f (%s) | %.0f | %s -> %s | "
+        "%.1f | %.3f | "
         "%.3f | %.1f | %.1f | %.3f | %.2f | %.0f | %.1e |\n",
         names[c],
         r->nv,
@@ -331,6 +363,9 @@ int bench_realtime_main(int argc, char **argv)
         r->stage_s[2],
         r->stage_s[3],
         r->stage_s[4],
+        r->max_wait,
+        stage_word[r->max_wait_stage],
+        r->rss_mb,
         ord,
         el_ordering_name(r->bi.ordering_chosen),
         (double)r->bi.basis_bytes / 1e6,

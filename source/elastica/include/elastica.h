@@ -39,8 +39,10 @@
  * Threads: loops over all vertices run in parallel (OpenMP, a fixed static split, no
  * reduction whose result depends on the schedule), so positions are bitwise independent
  * of the thread count. Around its own CHOLMOD calls the engine sets OpenBLAS to a fixed
- * thread count (1 for per-deform solves and for the factorization) and restores the
- * caller's setting afterwards; no environment variable is needed.
+ * thread count (1 for per-deform solves and for the factorization: OpenBLAS with 2 threads
+ * gives a factor with other last bits) and the calling thread's OpenMP to one thread
+ * (max-active-levels 0, which also holds CHOLMOD's own 4-thread loops to one), and
+ * restores the caller's settings afterwards; no environment variable is needed.
  */
 #ifndef ELASTICA_H
 #define ELASTICA_H
@@ -141,7 +143,9 @@ typedef enum ElBindStage {
 #define EL_BIND_STAGE_COUNT 5
 
 /* Called by el_bind at the start and end of every stage and between the steps inside one
- * (each ordering, each basis solve), never from inside CHOLMOD's numeric factorization.
+ * (the Laplacian and the energy, each ordering and each METIS call of the nested
+ * dissection, each basis block solve), never from inside CHOLMOD's numeric factorization:
+ * on the 1M-vertex bar of bench/ at most about 1.3 s apart outside the factorization.
  * fraction: estimated progress of the whole bind in [0, 1], non-decreasing. Return 0 to
  * go on, non-zero to cancel: el_bind then frees everything and returns EL_ERR_CANCELLED.
  * Called from the thread that called el_bind. */

@@ -100,11 +100,11 @@ static void finish(const ElTopology *topo, Assembly *a)
   for (int j = 0; j < topo->num_verts; j++) {
     const SuiteSparse_long end = Lp[j + 1];
     for (SuiteSparse_long q = start; q < end; q++) {
-      if (Li[q] == j) {
+      const int diagonal = Li[q] == j;
+      if (diagonal) {
         Lx[q] = a->diag[j];
-        a->touched[q] = 1;
       }
-      if (a->touched[q]) {
+      if (diagonal || a->touched[q]) {
         Li[out] = Li[q];
         Lx[out] = Lx[q];
         out++;
