@@ -67,7 +67,8 @@ void el_direct_free(ElDirect *d, cholmod_common *cc)
 /* ---- CHOLMOD -------------------------------------------------------------------------- */
 
 /* The orderings tried (EL_ORDERING_*; bench/README.md has the measurements):
- *  - AMD (CHOLMOD's analysis with AMD), on systems of at most EL_AMD_MAX_UNKNOWNS unknowns.
+ *  - AMD (CHOLMOD's analysis with AMD), on systems of at most EL_AMD_MAX_UNKNOWNS unknowns
+ *    (and on any system where the dissection could not run: a CHOLMOD without METIS).
  *    Above that it was never the smaller factor on the bars of bench/ (1.3 times the
  *    dissection's nonzeros at 100k vertices, 1.5 times at 1M, the gap growing with the
  *    size), and its one call (2.7 s at 1M) would hold a cancel for longer than 2 s;
@@ -121,14 +122,19 @@ static void direct_analyze(
   double best_lnz = 0.0;
   int fatal_status = CHOLMOD_OK;
   d->num_orderings = 0;
-  for (int m = try_amd ? 0 : 1; m < 2 && !*r_cancelled; m++) {
-    if (el_progress(progress, EL_STAGE_ORDERING, m == 0 ? 0.0 : dissect_from)) {
+  /* m = 0: AMD, 1: the dissection, 2: AMD after all, when the dissection failed (a CHOLMOD
+   * without METIS) and AMD was not tried */
+  for (int m = try_amd ? 0 : 1; m < 3 && !*r_cancelled; m++) {
+    if (m == 2 && (try_amd || d->L != NULL || fatal_status != CHOLMOD_OK)) {
+      break;
+    }
+    if (el_progress(progress, EL_STAGE_ORDERING, m == 1 ? dissect_from : (m == 0 ? 0.0 : 0.95))) {
       *r_cancelled = 1;
       break;
     }
     cc->status = CHOLMOD_OK;
     const double t0 = el_now_seconds();
-    cholmod_factor *L = m == 0 ? analyze_amd(view, cc) :
+    cholmod_factor *L = m != 1 ? analyze_amd(view, cc) :
                                  analyze_dissect(view, progress, dissect_from, cc, r_cancelled);
     const double seconds = el_now_seconds() - t0;
     if (L == NULL) {
@@ -138,7 +144,7 @@ static void direct_analyze(
       continue; /* cancelled, not installed or failed */
     }
     const double lnz = cc->lnz;
-    const int name = m == 0 ? EL_ORDERING_AMD :
+    const int name = m != 1 ? EL_ORDERING_AMD :
                               (d->n <= EL_DISSECT_LEAF ? EL_ORDERING_METIS : EL_ORDERING_DISSECT);
     d->orderings_tried[d->num_orderings] = name;
     d->ordering_lnz[d->num_orderings] = lnz;
