@@ -171,8 +171,12 @@ bool MOD_discrete_elastica_handle_remove(DiscreteElasticaModifierData *demd, con
   return true;
 }
 
+static void bind_job_slot_clear(ModifierData *md);
+
 void MOD_discrete_elastica_bind_free(DiscreteElasticaModifierData *demd)
 {
+  /* A finished or failed bind job's result goes with the bind. */
+  bind_job_slot_clear(&demd->modifier);
   MEM_SAFE_FREE(demd->bind_coords);
   MEM_SAFE_FREE(demd->bind_basis);
   demd->bind_verts_num = 0;
@@ -766,6 +770,15 @@ static void *job_dup(const void *src, const size_t size)
   return dst;
 }
 
+static void bind_job_slot_clear(ModifierData *md)
+{
+  BindJobSlot *slot = bind_job_slot_get(md);
+  if (slot != NULL && slot->state == BIND_JOB_DONE) {
+    bind_job_slot_free(slot);
+    md->runtime = NULL;
+  }
+}
+
 static void bind_job_collect(DiscreteElasticaBindJob *job,
                              const DiscreteElasticaRuntime *rt,
                              const ElParams *params,
@@ -891,12 +904,12 @@ bool MOD_discrete_elastica_bind_job_end(DiscreteElasticaBindJob *job,
     return bound;
   }
   ModifierData *md = &demd->modifier;
+  MOD_discrete_elastica_bind_free(demd);
   freeRuntimeData(md->runtime);
   BindJobSlot *slot = MEM_callocN(sizeof(*slot), __func__);
   slot->kind = RUNTIME_BIND_JOB_SLOT;
   slot->state = BIND_JOB_DONE;
   md->runtime = slot;
-  MOD_discrete_elastica_bind_free(demd);
   if (!bound) {
     slot->error = job->error;
     BLI_strncpy(slot->error.message, r_message, sizeof(slot->error.message));
@@ -1141,6 +1154,10 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
 }
 
 static void freeRuntimeData(void *UNUSED(runtime_data_v))
+{
+}
+
+static void bind_job_slot_clear(ModifierData *UNUSED(md))
 {
 }
 
