@@ -1349,13 +1349,24 @@ static void draw_bind_info(const bContext *C,
   }
   uiLayout *col = uiLayoutColumn(layout, true);
   char text[256];
-  BLI_snprintf(text,
-               sizeof(text),
-               IFACE_("%d vertices, %d free, %d handle(s), bound in %.2f s"),
-               info.num_verts,
-               info.num_free,
-               info.num_handles,
-               info.bind_seconds);
+  if (info.factor_deferred) {
+    /* Made from the basis saved in the file: the system is not built yet. */
+    BLI_snprintf(text,
+                 sizeof(text),
+                 IFACE_("%d vertices, %d handle(s), read from the file in %.2f s"),
+                 info.num_verts,
+                 info.num_handles,
+                 info.bind_seconds);
+  }
+  else {
+    BLI_snprintf(text,
+                 sizeof(text),
+                 IFACE_("%d vertices, %d free, %d handle(s), bound in %.2f s"),
+                 info.num_verts,
+                 info.num_free,
+                 info.num_handles,
+                 info.bind_seconds);
+  }
   uiItemL(col, text, ICON_INFO);
   const bool factorized = RNA_boolean_get(ptr, "is_factorized");
   if (factorized) {

@@ -62,6 +62,13 @@ def test_load_and_evaluate():
         check(md.tolerance == np.float32(rna["tolerance"].hard_min),
               "tolerance %g not clamped" % md.tolerance)
         check(md.energy_type == rna["energy_type"].default, "energy %r" % md.energy_type)
+    h = md.handles[0]
+    if CASE == "handle_name_unterminated":
+        # The name is cut inside its field (63 characters and its NUL): the user picks the
+        # group again.
+        check(len(h.vertex_group) == 63, "%s: name of %d characters" % (CASE, len(h.vertex_group)))
+        h.vertex_group = "Handle"
+    check(h.vertex_group == "Handle", "%s: handle group %r" % (CASE, h.vertex_group))
     # Binding again repairs it.
     check(bind(ob, md) == {"FINISHED"} and md.is_bound, "%s: bind again failed" % CASE)
     check(md.error_message == "", "%s: after bind again: %r" % (CASE, md.error_message))

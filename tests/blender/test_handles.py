@@ -72,6 +72,7 @@ def moved(rest, idx, m):
 def test_two_keyframed_handles():
     ob, md, empties, fixed, top, middle = two_handle_bar()
     rest = coords(ob.data)
+    at_bind = [e.matrix_world.copy() for e in empties]  # frame 1: their bind transforms
     frames = []
     for f in FRAMES:
         bpy.context.scene.frame_set(f)
@@ -82,8 +83,8 @@ def test_two_keyframed_handles():
         check(md.last_evaluation_path == "FAST", "the original modifier does not show the path")
         check(mde.is_factorized, "a fresh bind should have factorized")
         check(np.array_equal(got[fixed], rest[fixed]), "frame %d: fixed vertices moved" % f)
-        for e, idx in zip(empties, (top, middle)):
-            err = np.abs(got[idx] - moved(rest, idx, e.matrix_world)).max()
+        for e, b, idx in zip(empties, at_bind, (top, middle)):
+            err = np.abs(got[idx] - moved(rest, idx, e.matrix_world @ b.inverted())).max()
             check(err < 1e-5, "frame %d: handle %s is %.3g off its empty" % (f, e.name, err))
         frames.append(got)
     check(np.abs(frames[-1] - rest).max() > 0.5, "the bar barely moved")
