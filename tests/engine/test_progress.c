@@ -4,8 +4,10 @@
  * Asserted:
  *  1. a direct linear bind reports every stage in order (topology, operators, ordering,
  *     factorization, basis), fractions in [0, 1], non-decreasing, the last call (basis, 1);
- *     a DEND bind reports the basis stage only as that last call; the callback gets the
- *     user pointer;
+ *     a DEND bind with the direct solver reports its linear start's bind inside the basis
+ *     stage (several calls, still in order and non-decreasing) and says so in ElBindInfo;
+ *     with the iterative solver (no linear start) the basis stage only as that last call;
+ *     the callback gets the user pointer;
  *  2. cancel at every call: for every k, a callback that returns non-zero at its k-th call
  *     makes el_bind return EL_ERR_CANCELLED with a message naming the stage it was in,
  *     *r_bind NULL and (under AddressSanitizer / LeakSanitizer) nothing leaked; this covers
@@ -73,14 +75,24 @@ static void check_order(const HtMesh *h, const ElParams *p, int expect_basis, co
     seen[log.stages[i]] = 1;
     basis_calls += log.stages[i] == EL_STAGE_BASIS;
   }
-  TM_CHECK(seen[0] && seen[1] && seen[2] && seen[3], "%s: a stage was not reported", what);
-  /* with a basis: its start, each solve, its end; without: only the end of the bind */
+  /* the iterative set-up has no ordering */
+  TM_CHECK(seen[0] && seen[1] && (seen[2] || p->solver == EL_SOLVER_ITERATIVE) && seen[3],
+           "%s: a stage was not reported",
+           what);
+  /* with a basis (or a detail mode's linear start): its start, each solve, its end;
+   * without: only the end of the bind */
   TM_CHECK(expect_basis ? basis_calls >= 3 : basis_calls == 1,
            "%s: %d basis-stage calls",
            what,
            basis_calls);
   TM_CHECK(log.stages[log.calls - 1] == EL_STAGE_BASIS, "%s: the last call is not the end", what);
   TM_NEAR(log.fractions[log.calls - 1], 1.0, 0.0);
+  ElBindInfo bi;
+  el_bind_info(b, &bi);
+  TM_CHECK(bi.linear_start == (p->detail != EL_DETAIL_NONE && expect_basis),
+           "%s: linear start %d",
+           what,
+           bi.linear_start);
   printf("%-28s %d progress calls, stages in order, ends at 1\n", what, log.calls);
   el_bind_free(b);
 }
@@ -171,7 +183,12 @@ int main(void)
   check_order(&h, &p, 1, "CHOLMOD hard");
   ElParams d = p;
   d.detail = EL_DETAIL_DEND;
-  check_order(&h, &d, 0, "DEND");
+  check_order(&h, &d, 1, "DEND");
+  {
+    ElParams di = d;
+    di.solver = EL_SOLVER_ITERATIVE;
+    check_order(&h, &di, 0, "DEND iterative");
+  }
   check_cancel_everywhere(&h, &p, "CHOLMOD hard");
   p.constraint = EL_CONSTRAINT_SOFT;
   check_cancel_everywhere(&h, &p, "CHOLMOD soft");

@@ -6,6 +6,10 @@
  * rotation (R R^T = I, det R = +1 to 1e-12), also when M = sum e' e^T has det < 0 (a
  * reflected edge set: the best proper rotation is then not the reflection); with noise, R
  * is no worse than Q at fitting the edges; M of rank < 2 (collinear or no edges) gives I.
+ * el_best_rotation_near (Newton from a start, el_best_rotation as its fallback) gives
+ * el_best_rotation's R to 1e-10 from every start: the answer itself, a start 0.1 or 1 radian
+ * away, a random rotation, the answer turned by 180 degrees (a saddle of the fit) and the
+ * identity, also for the reflected and rank-deficient cases.
  */
 #include "internal.h"
 #include "testmesh.h"
@@ -83,6 +87,58 @@ static double fit_error(const double R[9], double e[][3], double ep[][3], int n)
   return s;
 }
 
+static void mat_mul(const double A[9], const double B[9], double C[9])
+{
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+    }
+  }
+}
+
+/* el_best_rotation_near(M, start) == el_best_rotation(M) for the starts listed in the file
+ * comment. */
+static void check_near(const double M[9], const char *what)
+{
+  double best[9];
+  el_best_rotation(M, best);
+  double axis[3] = {rnd(), rnd(), rnd()};
+  const double an = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+  for (int c = 0; c < 3; c++) {
+    axis[c] /= an;
+  }
+  double starts[6][9], T[9];
+  memcpy(starts[0], best, sizeof(best));
+  el_rotation_axis_angle(axis, 0.1, T);
+  mat_mul(best, T, starts[1]);
+  el_rotation_axis_angle(axis, 1.0, T);
+  mat_mul(best, T, starts[2]);
+  random_rotation(starts[3]);
+  el_rotation_axis_angle(axis, M_PI, T);
+  mat_mul(best, T, starts[4]);
+  const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  memcpy(starts[5], I3, sizeof(I3));
+  for (int s = 0; s < 6; s++) {
+    double R[9];
+    el_best_rotation_near(M, starts[s], R);
+    check_proper(R, what);
+    for (int i = 0; i < 9; i++) {
+      TM_CHECK(fabs(R[i] - best[i]) < 1e-10,
+               "%s, start %d: el_best_rotation_near differs by %g",
+               what,
+               s,
+               fabs(R[i] - best[i]));
+    }
+  }
+  /* in place: R may alias the start */
+  double R[9];
+  memcpy(R, starts[1], sizeof(R));
+  el_best_rotation_near(M, R, R);
+  for (int i = 0; i < 9; i++) {
+    TM_NEAR(R[i], best[i], 1e-10);
+  }
+}
+
 int main(void)
 {
   for (int trial = 0; trial < 200; trial++) {
@@ -120,6 +176,7 @@ int main(void)
                "trial %d: R fits worse than Q",
                trial);
     }
+    check_near(M, "random");
   }
   /* a reflection: e' = -e (det M < 0); R must be proper and fit at least as well as I */
   {
@@ -135,6 +192,7 @@ int main(void)
     check_proper(R, "reflection");
     const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     TM_CHECK(fit_error(R, e, ep, 4) <= fit_error(I3, e, ep, 4) + 1e-12, "reflection fit");
+    check_near(M, "reflection");
   }
   /* rank < 2: collinear edges and no edges give the identity */
   {
@@ -145,11 +203,13 @@ int main(void)
     for (int i = 0; i < 9; i++) {
       TM_NEAR(R[i], i % 4 == 0 ? 1.0 : 0.0, 0.0);
     }
+    check_near(M, "collinear");
     double Z[9] = {0};
     el_best_rotation(Z, R);
     for (int i = 0; i < 9; i++) {
       TM_NEAR(R[i], i % 4 == 0 ? 1.0 : 0.0, 0.0);
     }
+    check_near(Z, "no edges");
   }
   printf("test_rotation: all checks passed\n");
   return 0;

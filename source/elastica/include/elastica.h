@@ -242,7 +242,12 @@ typedef struct ElBindInfo {
   int has_basis;           /* the affine fast path is available (linear energy, direct
                               solver; see el_deform_affine) */
   size_t basis_bytes;      /* memory of the basis (float, 16 bytes per vertex and handle) */
-  double basis_seconds;    /* of bind_seconds: the basis solves */
+  double basis_seconds;    /* of bind_seconds: the basis solves (detail modes: the bind of
+                              the linear start) */
+  int linear_start;        /* detail modes: a deform without a warm start begins from the
+                              linear energy's solution for the same targets (bound with the
+                              detail system: its factor is counted in memory_bytes); 0: from
+                              the identity rotations */
   int factor_deferred;     /* el_bind_import: the system is not built yet; the first
                               general-path deform builds and factors it */
   /* Fill-reducing orderings tried by the CHOLMOD analysis (EL_ORDERING_*), the factor

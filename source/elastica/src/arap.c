@@ -25,7 +25,9 @@
  * Local step (el_arap_fit_rotations): for each vertex the proper rotation maximizing
  * tr(R^T M_i), M_i = sum_j w_ij e'_ij e_ij^T (+ SR-ARAP: alpha A / |N(i)| sum_j R_j, the
  * neighbours' rotations of the previous sweep: a Jacobi sweep, so every vertex is
- * independent and the loop runs in parallel with a fixed split), by el_best_rotation.
+ * independent and the loop runs in parallel with a fixed split), by el_best_rotation_near
+ * from the vertex's current rotation (a few Newton steps where the rotations move little, as
+ * they do after the first iterations; el_best_rotation where they do not).
  * Global step: dE/dX' = 0 gives W X' = b, b_i = sum_j (w_ij / 2) (R_i + R_j) (x_i - x_j),
  * W the weighted graph Laplacian (W_ii = sum_j w_ij, W_ij = -w_ij). W is the system operator:
  * reduced (hard) or penalized (soft) and factored once at bind. In displacements, with
@@ -225,7 +227,7 @@ static void fit_range(void *ctx, long lo, long hi)
       squares += 6.0 * f * (double)deg;
     }
     double *R = out_rot + 9 * (size_t)v;
-    el_best_rotation(M, R);
+    el_best_rotation_near(M, prev_rot + 9 * (size_t)v, R);
     double trace = 0.0;
     for (int a = 0; a < 9; a++) {
       trace += R[a] * M[a];
@@ -268,8 +270,9 @@ static void correction_range(void *ctx, long lo, long hi)
   const double scale = cx->scale;
   double *corr = ds->corr;
   for (long v = lo; v < hi; v++) {
+    /* sum_j h (R_i + R_j - 2 I) e = (R_i - 2 I) sum_j h e + sum_j h R_j e, h = w / 2 */
     const double *Ri = rot + 9 * (size_t)v, *rv = rest + 3 * (size_t)v;
-    double c[3] = {0.0, 0.0, 0.0};
+    double he[3] = {0.0, 0.0, 0.0}, c[3] = {0.0, 0.0, 0.0};
     for (SuiteSparse_long q = Wp[v]; q < Wp[v + 1]; q++) {
       const size_t j = (size_t)Wi[q];
       if (j == (size_t)v) {
@@ -277,12 +280,17 @@ static void correction_range(void *ctx, long lo, long hi)
       }
       const double h = -0.5 * Wx[q];
       const double *Rj = rot + 9 * j;
-      const double e[3] = {rv[0] - rest[3 * j], rv[1] - rest[3 * j + 1], rv[2] - rest[3 * j + 2]};
-      for (int a = 0; a < 3; a++) {
-        const double s = (Ri[3 * a] + Rj[3 * a]) * e[0] + (Ri[3 * a + 1] + Rj[3 * a + 1]) * e[1] +
-                         (Ri[3 * a + 2] + Rj[3 * a + 2]) * e[2];
-        c[a] += h * (s - 2.0 * e[a]);
-      }
+      const double e[3] = {
+          h * (rv[0] - rest[3 * j]), h * (rv[1] - rest[3 * j + 1]), h * (rv[2] - rest[3 * j + 2])};
+      he[0] += e[0];
+      he[1] += e[1];
+      he[2] += e[2];
+      c[0] += Rj[0] * e[0] + Rj[1] * e[1] + Rj[2] * e[2];
+      c[1] += Rj[3] * e[0] + Rj[4] * e[1] + Rj[5] * e[2];
+      c[2] += Rj[6] * e[0] + Rj[7] * e[1] + Rj[8] * e[2];
+    }
+    for (int a = 0; a < 3; a++) {
+      c[a] += Ri[3 * a] * he[0] + Ri[3 * a + 1] * he[1] + Ri[3 * a + 2] * he[2] - 2.0 * he[a];
     }
     corr[(size_t)v] = scale * c[0];
     corr[nvs + (size_t)v] = scale * c[1];

@@ -55,6 +55,7 @@ void el_bind_free(ElBind *b)
   el_partition_free(&b->part);
   el_basis_free(&b->basis);
   el_bind_free(b->general);
+  el_bind_free(b->linear_start);
   mesh_copy_free(&b->deferred_mesh);
   free(b->rest);
   free(b->attach);
@@ -161,6 +162,58 @@ static void bind_fill_info(ElBind *b, const ElTopology *topo, int symmetric)
   in->memory_bytes = b->own_bytes + part_bytes + b->cc.memory_inuse + b->direct.factor_bytes +
                      b->iter.bytes + b->detail.bytes + b->basis.bytes +
                      (b->sys.penalty ? sizeof(double) * (size_t)b->sys.n : 0);
+  in->linear_start = b->linear_start != NULL;
+  if (b->linear_start != NULL) {
+    in->memory_bytes += b->linear_start->info.memory_bytes;
+  }
+}
+
+/* The linear start of a detail mode is bound inside the parent's basis stage: its progress
+ * goes to the parent's callback as fractions of that stage, and a cancel cancels both. */
+static int linear_start_progress(void *user, ElBindStage stage, double fraction)
+{
+  (void)stage;
+  return el_progress((ElProgress *)user, EL_STAGE_BASIS, fraction);
+}
+
+/* b->linear_start for a detail mode on the direct solver: DEND's own linear energy (its
+ * regularizer); for ARAP and SR-ARAP, which use neither Energy nor Laplacian, the thin plate
+ * (bending) with the cotangent Laplacian, the defaults. A failure other than a cancel (the
+ * linear system may be singular where the detail one is not) only leaves it NULL. */
+static ElStatus bind_linear_start(ElBind *b,
+                                  const ElMeshInput *mesh,
+                                  const ElParams *params,
+                                  ElProgress *progress,
+                                  ElError *err)
+{
+  ElParams lp = *params;
+  if (params->detail != EL_DETAIL_DEND) {
+    ElParams defaults;
+    el_params_default(&defaults);
+    lp.energy = defaults.energy;
+    lp.laplacian = defaults.laplacian;
+    lp.stretch = defaults.stretch;
+    lp.bend = defaults.bend;
+  }
+  lp.detail = EL_DETAIL_NONE;
+  lp.allow_fallback = 0;
+  lp.progress = progress->fn != NULL ? linear_start_progress : NULL;
+  lp.progress_user = progress;
+  ElError e;
+  el_error_clear(&e);
+  const ElStatus st = el_bind(mesh, &lp, &b->linear_start, &e);
+  if (st == EL_ERR_CANCELLED) {
+    return el_progress_cancelled(err, EL_STAGE_BASIS); /* the parent's stage */
+  }
+  if (b->linear_start != NULL && (b->linear_start->sys.n != b->sys.n ||
+                                  b->linear_start->part.num_con != b->part.num_con)) {
+    el_bind_free(b->linear_start); /* cannot happen: the same mesh, roles and constraints */
+    b->linear_start = NULL;
+  }
+  if (b->linear_start != NULL) {
+    b->linear_start->threads.loop_threads = b->threads.loop_threads;
+  }
+  return EL_OK;
 }
 
 /* The common start of el_bind and el_bind_import: *r_bind = NULL, then params, mesh and
@@ -307,6 +360,14 @@ static ElStatus bind_build(
     free(b->basis.rows);
     b->basis.bytes -= sizeof(float) * (size_t)b->num_verts * 4 * (size_t)b->num_handles;
     b->basis.rows = NULL;
+  }
+  if (b->use_detail && b->use_direct) {
+    const double t2 = el_now_seconds();
+    st = bind_linear_start(b, mesh, params, &progress, &e);
+    if (st != EL_OK) {
+      goto fail;
+    }
+    b->info.basis_seconds = el_now_seconds() - t2;
   }
   BIND_STEP(EL_STAGE_BASIS, 1.0);
 #undef BIND_STEP

@@ -21,12 +21,18 @@
  *
  * Start: a warm start (the previous deform of the same handle) begins with the previous
  * deform's rotations, so the first solve with unchanged targets returns the previous result
- * and stops there. Without one every rotation is the identity: the first solve is the linear
- * solve of the mode's own operator (ARAP: the membrane energy of W, as Sorkine and Alexa and
- * CGAL start; DEND: the linear energy plus the unturned edges). A harmonic interpolation of
- * the handles' rotations was measured as a start and rejected: on five of six real meshes it
- * ended, after 10 iterations, with a higher rigidity error than the identity (it spreads the
- * turn over the whole model, and the alternation does not undo that quickly).
+ * and stops there. Without one (the first deform, or after el_bind_reset_warm_start) the
+ * rotations are fitted to the linear energy's solution for the same targets
+ * (b->linear_start, bound with the detail system; ARAP and SR-ARAP: the thin plate), which
+ * already turns the surroundings of a turned handle; where there is none (the iterative
+ * solver) every rotation is the identity and the first solve is the mode's own linear solve
+ * (ARAP: the membrane energy of W, as Sorkine and Alexa and CGAL start). Measured on the
+ * armadillo turned 90 degrees: after 10 iterations the rigidity error is 0.80 x that of the
+ * identity start (0.97-1.03 x on the bunny and the elephant), and at 104k vertices the
+ * distance to the converged result after 30 iterations is halved (2.1e-2 against 4.1e-2 of the
+ * diagonal). A harmonic interpolation of the handles' rotations was measured as a start
+ * before and rejected: on five of six real meshes it ended, after 10 iterations, with a higher
+ * rigidity error than the identity (it spreads the turn over the whole model).
  *
  * Stop: when a solve moves no unknown vertex by more than detail_tolerance * bbox diagonal,
  * or after detail_iterations solves. Targets that leave the constraint right-hand side zero
@@ -272,6 +278,24 @@ static void swap_ptr(double **a, double **b)
   *b = t;
 }
 
+/* The cold start: ds->rot from the linear energy's solution for the same targets
+ * (b->linear_start: the same mesh, partition and unknowns, so its solution is already in this
+ * system's unknown order; bind.c checks that the sizes agree). X: the output positions. */
+static ElStatus linear_start(ElBind *b, ElIterativeResult *res, double *X, ElError *err)
+{
+  ElBind *L = b->linear_start;
+  ElDetailState *ds = &b->detail;
+  el_system_constraint_rhs(&L->sys, &L->part, b->dc, L->rhs_con);
+  const ElStatus st = el_bind_solve(L, L->rhs_con, L->sol, res, err);
+  if (st != EL_OK) {
+    return st;
+  }
+  el_scatter_solution(b, L->sol, X);
+  local_step(b, L->sol, X, ds->rot_plain);
+  swap_ptr(&ds->rot, &ds->rot_plain);
+  return EL_OK;
+}
+
 ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElError *err)
 {
   ElDetailState *ds = &b->detail;
@@ -296,15 +320,23 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
     return EL_OK;
   }
 
-  /* the start: the previous deform's rotations (a warm start), or the identity */
+  /* the start: the previous deform's rotations (a warm start), or the rotations of the
+   * linear energy's solution, or the identity */
+  ElStatus st = EL_OK;
   const int warm = ds->have_warm;
   if (!warm) {
     for (size_t v = 0; v < nvs; v++) {
       memcpy(ds->rot + 9 * v, I3, sizeof(I3));
     }
+    if (b->linear_start != NULL) {
+      st = linear_start(b, res, X, err);
+      if (st != EL_OK) {
+        return st;
+      }
+    }
   }
   build_rhs(b);
-  ElStatus st = el_bind_solve(b, b->rhs, b->sol, res, err);
+  st = el_bind_solve(b, b->rhs, b->sol, res, err);
   if (st != EL_OK) {
     return st;
   }

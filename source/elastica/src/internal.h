@@ -153,6 +153,10 @@ ElStatus el_cholmod_error(const cholmod_common *cc, ElError *err, const char *wh
 /* rotation.c: the proper rotation R (row-major 3 x 3) minimizing sum_k |e'_k - R e_k|^2
  * given M = sum_k e'_k e_k^T (row-major); the identity where M has rank < 2. */
 void el_best_rotation(const double M[9], double R[9]);
+/* rotation.c: el_best_rotation's R, reached by Newton's method from a nearby rotation R0
+ * (row-major; typically the previous iteration's), with el_best_rotation as the fallback
+ * wherever Newton does not converge to the maximum. R may not alias M; it may alias R0. */
+void el_best_rotation_near(const double M[9], const double R0[9], double R[9]);
 /* rotation.c: R (row-major) = the rotation by `angle` radians about the unit axis n
  * (Rodrigues); exactly the identity at angle 0. */
 void el_rotation_axis_angle(const double n[3], double angle, double R[9]);

@@ -11,6 +11,17 @@
  * when M has rank 2 (the edges of a flat 1-ring are coplanar, so M is rank 2 there). When
  * the second singular value is not above EL_ROT_RANK_TOL times the first (a collapsed or
  * degenerate 1-ring) there is no defined rotation and R = I.
+ *
+ * el_best_rotation_near reaches the same rotation from a nearby start R0 (the previous
+ * iteration's, in ARAP's local step) by Newton's method on SO(3): with B = R0^T M and
+ * R = R0 exp([t]x), f(t) = tr(R^T M) = tr B + g.t - t^T H t / 2 + O(|t|^3), where
+ * g = axial(B - B^T) and H = tr(B) I - sym(B), so t = H^-1 g. The step is applied through the
+ * Cayley map of t / 2, which is exactly orthogonal and equals exp([t]x) to second order, so
+ * the convergence stays quadratic. A stationary point of f with H positive definite is a
+ * strict local maximum, and tr(R^T M) has no local maximum on SO(3) but the global one, so
+ * when the iteration ends there the result is el_best_rotation's (to round-off). When it does
+ * not (H not positive definite, as at a start about 180 degrees away or for a rank-deficient M,
+ * or no convergence within EL_ROT_NEWTON_STEPS steps) it falls back to el_best_rotation.
  */
 #include "internal.h"
 
@@ -18,6 +29,13 @@
 #include <string.h>
 
 #define EL_ROT_RANK_TOL 1.0e-10
+/* Newton's method: at most this many steps; converged when the step's angle is below
+ * EL_ROT_NEWTON_TOL radians (the error after it is of the order of its square, about 1e-12
+ * radians, against the 1e-4 of the bounding box the iteration stops at); H counts as
+ * positive definite when every pivot of its LDL^T exceeds EL_ROT_PIVOT_TOL tr(H). */
+#define EL_ROT_NEWTON_STEPS 4
+#define EL_ROT_NEWTON_TOL 1.0e-6
+#define EL_ROT_PIVOT_TOL 1.0e-8
 
 /* Eigen-decomposition of the symmetric 3 x 3 matrix A (row-major, overwritten): on return
  * A's diagonal holds the eigenvalues and the columns of V the eigenvectors. */
@@ -126,6 +144,123 @@ void el_best_rotation(const double M[9], double R[9])
       R[3 * i + j] = u[0][i] * v[0][j] + u[1][i] * v[1][j] + u[2][i] * v[2][j];
     }
   }
+}
+
+/* R = A B (row-major 3 x 3; R may not alias A or B). */
+static void mat3_mul(const double A[9], const double B[9], double R[9])
+{
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      R[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+    }
+  }
+}
+
+/* Rows of R made orthonormal and right-handed (Gram-Schmidt, third row the cross product):
+ * keeps round-off from building up over a long chain of warm starts. Returns 0 if a row
+ * vanishes. */
+static int reorthonormalize(double R[9])
+{
+  double *r0 = R, *r1 = R + 3, *r2 = R + 6;
+  const double n0 = sqrt(r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2]);
+  if (!(n0 > 0.0)) {
+    return 0;
+  }
+  for (int k = 0; k < 3; k++) {
+    r0[k] *= 1.0 / n0;
+  }
+  const double d = r0[0] * r1[0] + r0[1] * r1[1] + r0[2] * r1[2];
+  for (int k = 0; k < 3; k++) {
+    r1[k] -= d * r0[k];
+  }
+  const double n1 = sqrt(r1[0] * r1[0] + r1[1] * r1[1] + r1[2] * r1[2]);
+  if (!(n1 > 0.0)) {
+    return 0;
+  }
+  for (int k = 0; k < 3; k++) {
+    r1[k] *= 1.0 / n1;
+  }
+  r2[0] = r0[1] * r1[2] - r0[2] * r1[1];
+  r2[1] = r0[2] * r1[0] - r0[0] * r1[2];
+  r2[2] = r0[0] * r1[1] - r0[1] * r1[0];
+  return 1;
+}
+
+/* One Newton step at R (see the file comment): the step t solving H t = g, H = tr(B) I -
+ * sym(B), B = R^T M. Returns 0 if H is not positive definite. */
+static int newton_step(const double M[9], const double R[9], double t[3])
+{
+  double B[9];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      B[3 * i + j] = R[i] * M[j] + R[3 + i] * M[3 + j] + R[6 + i] * M[6 + j]; /* R^T M */
+    }
+  }
+  const double g[3] = {B[7] - B[5], B[2] - B[6], B[3] - B[1]};
+  const double tr = B[0] + B[4] + B[8];
+  /* H (symmetric): diagonal tr - B_ii, off-diagonal -(B_ij + B_ji) / 2 */
+  const double h00 = tr - B[0], h11 = tr - B[4], h22 = tr - B[8];
+  const double h01 = -0.5 * (B[1] + B[3]), h02 = -0.5 * (B[2] + B[6]), h12 = -0.5 * (B[5] + B[7]);
+  const double tol = EL_ROT_PIVOT_TOL * (h00 + h11 + h22);
+  /* LDL^T */
+  const double d0 = h00;
+  if (!(d0 > tol)) {
+    return 0;
+  }
+  const double l10 = h01 / d0, l20 = h02 / d0;
+  const double d1 = h11 - l10 * h01;
+  if (!(d1 > tol)) {
+    return 0;
+  }
+  const double l21 = (h12 - l20 * h01) / d1;
+  const double d2 = h22 - l20 * h02 - l21 * l21 * d1;
+  if (!(d2 > tol)) {
+    return 0;
+  }
+  const double y0 = g[0], y1 = g[1] - l10 * y0, y2 = g[2] - l20 * y0 - l21 * y1;
+  t[2] = y2 / d2;
+  t[1] = y1 / d1 - l21 * t[2];
+  t[0] = y0 / d0 - l10 * t[1] - l20 * t[2];
+  return 1;
+}
+
+void el_best_rotation_near(const double M[9], const double R0[9], double R[9])
+{
+  double cur[9], next[9];
+  memcpy(cur, R0, sizeof(cur));
+  for (int step = 0; step < EL_ROT_NEWTON_STEPS; step++) {
+    double t[3];
+    if (!newton_step(M, cur, t)) {
+      break;
+    }
+    /* C = cay(w), w = t / 2: I + 2 / (1 + |w|^2) ([w]x + [w]x^2) */
+    const double w[3] = {0.5 * t[0], 0.5 * t[1], 0.5 * t[2]};
+    const double ww = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    if (!isfinite(ww)) {
+      break;
+    }
+    const double c = 2.0 / (1.0 + ww);
+    const double C[9] = {1.0 + c * (w[0] * w[0] - ww),
+                         c * (w[0] * w[1] - w[2]),
+                         c * (w[0] * w[2] + w[1]),
+                         c * (w[1] * w[0] + w[2]),
+                         1.0 + c * (w[1] * w[1] - ww),
+                         c * (w[1] * w[2] - w[0]),
+                         c * (w[2] * w[0] - w[1]),
+                         c * (w[2] * w[1] + w[0]),
+                         1.0 + c * (w[2] * w[2] - ww)};
+    mat3_mul(cur, C, next);
+    memcpy(cur, next, sizeof(cur));
+    if (4.0 * ww <= EL_ROT_NEWTON_TOL * EL_ROT_NEWTON_TOL) {
+      /* converged at a point where H was positive definite: the maximum */
+      if (reorthonormalize(cur)) {
+        memcpy(R, cur, sizeof(cur));
+        return;
+      }
+      break;
+    }
+  }
+  el_best_rotation(M, R);
 }
 
 void el_rotation_axis_angle(const double n[3], double angle, double R[9])

@@ -387,7 +387,8 @@ ElStatus el_arap_setup(ElDetailState *ds,
                        ElError *err);
 void el_arap_free(ElArap *ar, cholmod_common *cc);
 /* The local step: out_rot = the best proper rotation of every vertex's weighted 1-ring of the
- * positions X (SR-ARAP: plus the smoothing towards the neighbours' prev_rot, a Jacobi sweep).
+ * positions X (SR-ARAP: plus the smoothing towards the neighbours' prev_rot, a Jacobi sweep),
+ * each found from its own prev_rot (el_best_rotation_near).
  * Returns the energy sum_i sum_j w_ij |e'_ij - R_i e_ij|^2 (+ SR-ARAP's smoothing term with
  * the neighbours' prev_rot) of X with out_rot. */
 double el_arap_fit_rotations(const ElDetailState *ds,
@@ -467,6 +468,10 @@ struct ElBind {
   ElIterative iter;
   int use_detail;
   ElDetailState detail;
+  /* Detail modes with the direct solver: the bind of the same mesh and parameters with
+   * detail NONE. A deform without a warm start begins from its solution for the same
+   * targets (detail.c); NULL where it could not be built (the start is then R = I). */
+  ElBind *linear_start;
   /* deform workspaces, all allocated at bind */
   double *dc;        /* num_con x 3 constrained displacements */
   double *rhs_con;   /* n x 3 constraint part of the right-hand side */

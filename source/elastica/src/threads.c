@@ -100,6 +100,9 @@ void el_bind_set_threads(ElBind *bind, int threads)
   if (bind->general != NULL) {
     el_bind_set_threads(bind->general, threads);
   }
+  if (bind->linear_start != NULL) {
+    el_bind_set_threads(bind->linear_start, threads);
+  }
 }
 
 int el_parallel_start(void)
