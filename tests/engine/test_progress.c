@@ -79,9 +79,9 @@ static void check_order(const HtMesh *h, const ElParams *p, int expect_basis, co
   TM_CHECK(seen[0] && seen[1] && (seen[2] || p->solver == EL_SOLVER_ITERATIVE) && seen[3],
            "%s: a stage was not reported",
            what);
-  /* with a basis (or a detail mode's linear start): its start, each solve, its end;
-   * without: only the end of the bind */
-  TM_CHECK(expect_basis ? basis_calls >= 3 : basis_calls == 1,
+  /* with a basis (or a detail mode's linear start): its start (before its first block
+   * solve), each further block, its end; without: only the end of the bind */
+  TM_CHECK(expect_basis ? basis_calls >= 2 : basis_calls == 1,
            "%s: %d basis-stage calls",
            what,
            basis_calls);
