@@ -20,6 +20,7 @@
  *
  *   elastica_detail_bench MESH.off [--up x|y|z] [--axis x|y|z] [--angle DEG]
  *       [--iterations N] [--write-roles FILE] [--measure DEFORMED.off] [--modes LIST]
+ *       [--start identity|linear] (ElParams.detail_start)
  *       [--expect MODE MAX]... [--expect-volume MODE TOL]...
  */
 #include "elastica.h"
@@ -46,6 +47,7 @@ typedef struct Setup {
   double tolerance; /* detail_tolerance; 0 (default): run exactly `iterations` */
   double smoothing; /* rotation_smoothing; < 0 (default): the engine's default */
   const char *roles_out, *measure_in, *modes;
+  int linear_start; /* --start linear: ElParams.detail_start LINEAR */
   Expect expect[MAX_EXPECT];
   int num_expect;
 } Setup;
@@ -140,7 +142,7 @@ int main(int argc, char **argv)
     fprintf(stderr,
             "usage: %s MESH [--up z] [--axis x] [--angle 90] [--iterations 50] "
             "[--write-roles FILE] [--measure DEFORMED] [--modes linear,membrane,dend,"
-            "arap,srarap]\n",
+            "arap,srarap] [--start identity|linear]\n",
             argv[0]);
     return 2;
   }
@@ -171,6 +173,9 @@ int main(int argc, char **argv)
     }
     else if (!strcmp(argv[a], "--angle")) {
       s.angle = atof(argv[a + 1]);
+    }
+    else if (!strcmp(argv[a], "--start")) {
+      s.linear_start = !strcmp(argv[a + 1], "linear");
     }
     else if (!strcmp(argv[a], "--smoothing")) {
       s.smoothing = atof(argv[a + 1]);
@@ -272,6 +277,9 @@ int main(int argc, char **argv)
     p.detail = modes[q].detail;
     p.detail_iterations = s.iterations;
     p.detail_tolerance = s.tolerance > 0.0 ? s.tolerance : 1e-300;
+    if (s.linear_start) {
+      p.detail_start = EL_DETAIL_START_LINEAR;
+    }
     if (s.smoothing >= 0.0) {
       p.rotation_smoothing = s.smoothing;
     }

@@ -81,6 +81,7 @@ extern const CliNames cli_energy_names[];
 extern const CliNames cli_constraint_names[];
 extern const CliNames cli_solver_names[];
 extern const CliNames cli_detail_names[];
+extern const CliNames cli_detail_start_names[];
 
 /* Each returns 1 if opt was one of its options (*rc set to an exit code on error), else 0. */
 int cli_parse_engine_opt(CliArgs *a, const char *opt, ElParams *p, int *rc);

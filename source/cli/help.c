@@ -68,6 +68,8 @@ const char *cli_help_text =
     "  --detail-tolerance T  stop: step <= T * bbox diagonal, T > 0            [1e-3]\n"
     "  --detail-strength L   DEND lambda_2 (relative), > 0; unused by ARAP     [100]\n"
     "  --rotation-smoothing A  SR-ARAP alpha (times the mean vertex area), >= 0 [1]\n"
+    "  --detail-start identity|linear  first deform's rotations: the identity, or fitted\n"
+    "                        to the linear solution (binds it too)          [identity]\n"
     "\n"
     "RUN\n"
     "  --frames N            deform N frames, frame f using the fraction f/N of the motion\n"

@@ -127,6 +127,8 @@ const CliNames cli_detail_names[] = {{"none", EL_DETAIL_NONE},
                                      {"arap", EL_DETAIL_ARAP},
                                      {"sr-arap", EL_DETAIL_SR_ARAP},
                                      {NULL, 0}};
+const CliNames cli_detail_start_names[] = {
+    {"identity", EL_DETAIL_START_IDENTITY}, {"linear", EL_DETAIL_START_LINEAR}, {NULL, 0}};
 
 const char *cli_enum_name(const CliNames *names, int v)
 {
@@ -150,7 +152,7 @@ typedef struct EngineOpt {
 
 _Static_assert(sizeof(ElLaplacian) == sizeof(int) && sizeof(ElEnergy) == sizeof(int) &&
                    sizeof(ElConstraintMode) == sizeof(int) && sizeof(ElSolver) == sizeof(int) &&
-                   sizeof(ElDetail) == sizeof(int),
+                   sizeof(ElDetail) == sizeof(int) && sizeof(ElDetailStart) == sizeof(int),
                "engine enums are stored as int");
 
 #define FIELD(f) offsetof(ElParams, f)
@@ -170,6 +172,7 @@ static const EngineOpt engine_opts[] = {
     {"--detail-tolerance", OPT_REAL, FIELD(detail_tolerance), NULL, 0.0, HUGE_VAL, 1, 0},
     {"--detail-strength", OPT_REAL, FIELD(detail_strength), NULL, 0.0, HUGE_VAL, 1, 0},
     {"--rotation-smoothing", OPT_REAL, FIELD(rotation_smoothing), NULL, 0.0, HUGE_VAL, 0, 0},
+    {"--detail-start", OPT_ENUM, FIELD(detail_start), cli_detail_start_names, 0, 0, 0, 0},
 };
 #undef FIELD
 

@@ -323,6 +323,15 @@ d=$(mc diff srarap.obj arap.obj); above "$d" 1e-6 && ok || bad "SR-ARAP equals A
 run_expect 0 "" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail sr-arap --rotation-smoothing 0 --rotate 30 --out srarap0.obj
 d=$(mc diff srarap0.obj arap.obj); below "$d" 1e-9 && ok || bad "SR-ARAP with smoothing 0 differs from ARAP by $d"
 run_expect 2 "--rotation-smoothing: -1 is out of range" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail sr-arap --rotation-smoothing -1
+# The linear cold start: the constraints hold, the result is ARAP's from another start (it
+# differs from the identity start's, and still beats the linear energy); a bad name is a
+# usage error.
+run_expect 0 "" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail arap --detail-start linear --rotate 30 --out arapl.obj
+check_hard bar.obj fixed.txt handle.txt arapl.obj z 30 "ARAP, linear start"
+d=$(mc diff arapl.obj arap.obj); above "$d" 1e-9 && ok || bad "the linear start changed nothing ($d)"
+run_expect 0 "" "$E" measure bar.obj arapl.obj
+below "$(measured 'rigidity error')" "$rl" && ok || bad "ARAP (linear start) rigidity error above linear"
+run_expect 2 "--detail-start" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail arap --detail-start sideways
 # An open mesh has no volume; two different meshes are a usage error; files are checked.
 run_expect 0 "" "$E" measure plane.obj p.obj
 grep -q "^volume ratio: none (the mesh is not closed)$" out.txt && ok || bad "open mesh: $(cat out.txt)"

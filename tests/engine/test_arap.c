@@ -13,6 +13,9 @@
  *  4. on the twisted bar and on the bumped plane turned 90 degrees, ARAP's and SR-ARAP's
  *     rigidity error is below the stated fraction of linear bending's;
  *  5. el_measure: a uniform scale by s has mean edge change |s - 1|, volume ratio s^3.
+ * 1-3 run from both cold starts (detail_start IDENTITY and LINEAR), and with either a deform
+ * after el_bind_reset_warm_start equals the first deform of a fresh handle bitwise (the
+ * result does not depend on what the handle deformed before).
  */
 #include "bindtest.h"
 #include "solver.h"
@@ -20,6 +23,9 @@
 #include <stdio.h>
 
 #define PI 3.14159265358979323846
+
+/* the cold start the tests 1-3 run with (main runs them with both) */
+static ElDetailStart g_start = EL_DETAIL_START_IDENTITY;
 
 static void rigid_transform(
     const double *in, int nv, const double R[9], const double t[3], double *out)
@@ -73,15 +79,17 @@ static void test_rigid_motion(void)
       ElParams p;
       el_params_default(&p);
       p.detail = modes[q];
+      p.detail_start = g_start;
       p.constraint = (ElConstraintMode)c;
       p.detail_tolerance = 1e-14;
       p.detail_iterations = 1500;
       ElDeformInfo info;
       bt_solve_once(&m, &p, targets, out, &info, "rigid motion");
       const double err = bt_max_diff(out, targets, nv) / diag;
-      printf("rigid motion %s %s: max error %.3e x diag, %d iterations\n",
+      printf("rigid motion %s %s (%s start): max error %.3e x diag, %d iterations\n",
              q ? "SR-ARAP" : "ARAP",
              c ? "soft" : "hard",
+             g_start == EL_DETAIL_START_LINEAR ? "linear" : "identity",
              err,
              info.detail_iterations);
       TM_CHECK(err <= 1e-9, "rigid motion not reproduced: %.3e x diag", err);
@@ -116,6 +124,7 @@ static void test_rest(void)
       ElParams p;
       el_params_default(&p);
       p.detail = modes[q];
+      p.detail_start = g_start;
       p.constraint = (ElConstraintMode)c;
       ElBind *b = bt_bind(&m, &p, "rest");
       bt_deform(b, m.co, out, NULL, "rest (fresh)");
@@ -123,6 +132,23 @@ static void test_rest(void)
       bt_deform(b, bent, out, NULL, "bend");
       bt_deform(b, m.co, out, NULL, "rest (after a bend)");
       TM_CHECK(bt_max_diff(out, m.co, nv) == 0.0, "rest not reproduced after a bend");
+      /* history independence: bend, rest, reset, bend again = a fresh handle's first bend */
+      double *again = bt_doubles(3 * (size_t)nv), *fresh = bt_doubles(3 * (size_t)nv);
+      el_bind_reset_warm_start(b);
+      bt_deform(b, bent, again, NULL, "bend after reset");
+      ElBind *f = bt_bind(&m, &p, "fresh");
+      bt_deform(f, bent, fresh, NULL, "bend (fresh)");
+      TM_CHECK(bt_max_diff(again, fresh, nv) == 0.0,
+               "a deform after el_bind_reset_warm_start differs from a fresh handle's by %g",
+               bt_max_diff(again, fresh, nv));
+      ElBindInfo bi;
+      el_bind_info(b, &bi);
+      TM_CHECK(bi.linear_start == (g_start == EL_DETAIL_START_LINEAR),
+               "ElBindInfo.linear_start %d",
+               bi.linear_start);
+      el_bind_free(f);
+      free(again);
+      free(fresh);
       el_bind_free(b);
     }
   }
@@ -147,6 +173,7 @@ static void test_monotone(void)
     ElParams p;
     el_params_default(&p);
     p.detail = EL_DETAIL_ARAP;
+    p.detail_start = g_start;
     p.constraint = (ElConstraintMode)c;
     p.detail_iterations = 40;
     p.detail_tolerance = 1e-300;
@@ -269,9 +296,12 @@ static void test_measure_scale(void)
 int main(void)
 {
   test_measure_scale();
-  test_rigid_motion();
-  test_rest();
-  test_monotone();
+  for (int start = 0; start < EL_DETAIL_START_COUNT; start++) {
+    g_start = (ElDetailStart)start;
+    test_rigid_motion();
+    test_rest();
+    test_monotone();
+  }
   test_beats_linear();
   printf("test_arap: all checks passed\n");
   return 0;

@@ -4,9 +4,9 @@
  * Asserted:
  *  1. a direct linear bind reports every stage in order (topology, operators, ordering,
  *     factorization, basis), fractions in [0, 1], non-decreasing, the last call (basis, 1);
- *     a DEND bind with the direct solver reports its linear start's bind inside the basis
- *     stage (several calls, still in order and non-decreasing) and says so in ElBindInfo;
- *     with the iterative solver (no linear start) the basis stage only as that last call;
+ *     a DEND bind reports the basis stage only as that last call; with detail_start LINEAR
+ *     it reports its linear start's bind inside the basis stage (several calls, still in
+ *     order and non-decreasing) and says so in ElBindInfo, with the iterative solver too;
  *     the callback gets the user pointer;
  *  2. cancel at every call: for every k, a callback that returns non-zero at its k-th call
  *     makes el_bind return EL_ERR_CANCELLED with a message naming the stage it was in,
@@ -89,7 +89,8 @@ static void check_order(const HtMesh *h, const ElParams *p, int expect_basis, co
   TM_NEAR(log.fractions[log.calls - 1], 1.0, 0.0);
   ElBindInfo bi;
   el_bind_info(b, &bi);
-  TM_CHECK(bi.linear_start == (p->detail != EL_DETAIL_NONE && expect_basis),
+  TM_CHECK(bi.linear_start ==
+               (p->detail != EL_DETAIL_NONE && p->detail_start == EL_DETAIL_START_LINEAR),
            "%s: linear start %d",
            what,
            bi.linear_start);
@@ -183,11 +184,14 @@ int main(void)
   check_order(&h, &p, 1, "CHOLMOD hard");
   ElParams d = p;
   d.detail = EL_DETAIL_DEND;
-  check_order(&h, &d, 1, "DEND");
+  check_order(&h, &d, 0, "DEND");
+  ElParams dl = d;
+  dl.detail_start = EL_DETAIL_START_LINEAR;
+  check_order(&h, &dl, 1, "DEND, linear start");
   {
-    ElParams di = d;
+    ElParams di = dl;
     di.solver = EL_SOLVER_ITERATIVE;
-    check_order(&h, &di, 0, "DEND iterative");
+    check_order(&h, &di, 1, "DEND iterative, linear start");
   }
   check_cancel_everywhere(&h, &p, "CHOLMOD hard");
   p.constraint = EL_CONSTRAINT_SOFT;
@@ -198,6 +202,7 @@ int main(void)
   p.solver = EL_SOLVER_ITERATIVE;
   check_cancel_everywhere(&h, &p, "GMRES");
   check_cancel_everywhere(&h, &d, "DEND");
+  check_cancel_everywhere(&h, &dl, "DEND, linear start");
   test_orderings(&h);
   ht_free(&h);
   printf("test_progress: all checks passed\n");

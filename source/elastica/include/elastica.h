@@ -128,6 +128,18 @@ typedef enum ElDetail {
   EL_DETAIL_SR_ARAP = 3 /* ARAP with smoothed rotations (Levi and Gotsman 2014): adds
                            rotation_smoothing * |R_i - R_j|^2 bending of the rotations */
 } ElDetail;
+
+/* The start of a detail mode's deform without a warm start (ElParams.detail_start). */
+typedef enum ElDetailStart {
+  EL_DETAIL_START_IDENTITY = 0, /* every rotation the identity: the first solve is the mode's
+                                   own linear solve (ARAP: the membrane of its weights), as
+                                   Sorkine and Alexa and CGAL start */
+  EL_DETAIL_START_LINEAR = 1    /* the rotations of the linear energy's solution for the same
+                                   targets (ARAP, SR-ARAP: the thin plate with the cotangent
+                                   Laplacian; DEND: its own energy), bound with the detail
+                                   system at its factor's cost (ElBindInfo.linear_start) */
+} ElDetailStart;
+#define EL_DETAIL_START_COUNT 2
 #define EL_DETAIL_COUNT 4
 
 typedef enum ElRole { EL_ROLE_FREE = 0, EL_ROLE_FIXED = 1, EL_ROLE_HANDLE = 2 } ElRole;
@@ -179,6 +191,8 @@ typedef struct ElParams {
    * (CGAL's SRE_ARAP alpha times the vertex count), >= 0, default 1. Unused by the other
    * modes. */
   double rotation_smoothing;
+  /* Detail modes: the start without a warm start, default EL_DETAIL_START_IDENTITY. */
+  ElDetailStart detail_start;
   ElProgressFn progress; /* bind progress and cancel, default NULL (none); a deform
                             never calls it */
   void *progress_user;   /* passed to progress, default NULL */
@@ -248,10 +262,10 @@ typedef struct ElBindInfo {
   size_t basis_bytes;      /* memory of the basis (float, 16 bytes per vertex and handle) */
   double basis_seconds;    /* of bind_seconds: the basis solves (detail modes: the bind of
                               the linear start) */
-  int linear_start;        /* detail modes: a deform without a warm start begins from the
-                              linear energy's solution for the same targets (bound with the
-                              detail system: its factor is counted in memory_bytes); 0: from
-                              the identity rotations */
+  int linear_start;        /* detail_start LINEAR: a deform without a warm start begins
+                              from the linear energy's solution for the same targets (bound
+                              with the detail system: its factor is counted in memory_bytes);
+                              0: from the identity rotations */
   int factor_deferred;     /* el_bind_import: the system is not built yet; the first
                               general-path deform builds and factors it */
   /* Fill-reducing orderings tried by the CHOLMOD analysis (EL_ORDERING_*), the factor

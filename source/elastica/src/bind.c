@@ -176,15 +176,12 @@ static int linear_start_progress(void *user, ElBindStage stage, double fraction)
   return el_progress((ElProgress *)user, EL_STAGE_BASIS, fraction);
 }
 
-/* b->linear_start for a detail mode on the direct solver: DEND's own linear energy (its
- * regularizer); for ARAP and SR-ARAP, which use neither Energy nor Laplacian, the thin plate
- * (bending) with the cotangent Laplacian, the defaults. A failure other than a cancel (the
- * linear system may be singular where the detail one is not) only leaves it NULL. */
-static ElStatus bind_linear_start(ElBind *b,
-                                  const ElMeshInput *mesh,
-                                  const ElParams *params,
-                                  ElProgress *progress,
-                                  ElError *err)
+/* b->linear_start for a detail mode with detail_start LINEAR, on the same solver: DEND's own
+ * linear energy (its regularizer); for ARAP and SR-ARAP, which use neither Energy nor Laplacian,
+ * the thin plate (bending) with the cotangent Laplacian, the defaults. A failure other than a
+ * cancel (the linear system may be singular where the detail one is not) only leaves it NULL. */
+static ElStatus bind_linear_start(
+    ElBind *b, const ElMeshInput *mesh, const ElParams *params, ElProgress *progress, ElError *err)
 {
   ElParams lp = *params;
   if (params->detail != EL_DETAIL_DEND) {
@@ -205,8 +202,8 @@ static ElStatus bind_linear_start(ElBind *b,
   if (st == EL_ERR_CANCELLED) {
     return el_progress_cancelled(err, EL_STAGE_BASIS); /* the parent's stage */
   }
-  if (b->linear_start != NULL && (b->linear_start->sys.n != b->sys.n ||
-                                  b->linear_start->part.num_con != b->part.num_con)) {
+  if (b->linear_start != NULL &&
+      (b->linear_start->sys.n != b->sys.n || b->linear_start->part.num_con != b->part.num_con)) {
     el_bind_free(b->linear_start); /* cannot happen: the same mesh, roles and constraints */
     b->linear_start = NULL;
   }
@@ -362,7 +359,7 @@ static ElStatus bind_build(
     b->basis.bytes -= sizeof(float) * (size_t)b->num_verts * 4 * (size_t)b->num_handles;
     b->basis.rows = NULL;
   }
-  if (b->use_detail && b->use_direct) {
+  if (b->use_detail && params->detail_start == EL_DETAIL_START_LINEAR) {
     const double t2 = el_now_seconds();
     st = bind_linear_start(b, mesh, params, &progress, &e);
     if (st != EL_OK) {

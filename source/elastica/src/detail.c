@@ -21,18 +21,18 @@
  *
  * Start: a warm start (the previous deform of the same handle) begins with the previous
  * deform's rotations, so the first solve with unchanged targets returns the previous result
- * and stops there. Without one (the first deform, or after el_bind_reset_warm_start) the
- * rotations are fitted to the linear energy's solution for the same targets
- * (b->linear_start, bound with the detail system; ARAP and SR-ARAP: the thin plate), which
- * already turns the surroundings of a turned handle; where there is none (the iterative
- * solver) every rotation is the identity and the first solve is the mode's own linear solve
- * (ARAP: the membrane energy of W, as Sorkine and Alexa and CGAL start). Measured on the
- * armadillo turned 90 degrees: after 10 iterations the rigidity error is 0.80 x that of the
- * identity start (0.97-1.03 x on the bunny and the elephant), and at 104k vertices the
- * distance to the converged result after 30 iterations is halved (2.1e-2 against 4.1e-2 of the
- * diagonal). A harmonic interpolation of the handles' rotations was measured as a start
- * before and rejected: on five of six real meshes it ended, after 10 iterations, with a higher
- * rigidity error than the identity (it spreads the turn over the whole model).
+ * and stops there. Without one (the first deform, or after el_bind_reset_warm_start) every
+ * rotation is the identity, so the first solve is the mode's own linear solve (ARAP: the
+ * membrane energy of W, as Sorkine and Alexa and CGAL start; DEND: the linear energy plus the
+ * unturned edges), or, with detail_start LINEAR, the rotations are fitted to the linear
+ * energy's solution for the same targets (b->linear_start; ARAP and SR-ARAP: the thin
+ * plate), which already turns the surroundings of a turned handle. Measured with a 90 degree
+ * turn after 10 iterations (docs/method.md): ARAP 0.80 x the identity start's rigidity error
+ * on the armadillo but 1.02-1.08 x on the bar, the bunny and the elephant, so the identity
+ * stays the default; at 104k vertices the linear start halves the distance to the converged
+ * result after 30 iterations. A harmonic interpolation of the handles' rotations was
+ * measured as a start before and rejected: on five of six real meshes it ended, after 10
+ * iterations, with a higher rigidity error than the identity.
  *
  * Stop: when a solve moves no unknown vertex by more than detail_tolerance * bbox diagonal,
  * or after detail_iterations solves. Targets that leave the constraint right-hand side zero

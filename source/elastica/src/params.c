@@ -29,6 +29,7 @@ void el_params_default(ElParams *params)
   params->detail_tolerance = 1.0e-3;
   params->detail_strength = 100.0;
   params->rotation_smoothing = 1.0;
+  params->detail_start = EL_DETAIL_START_IDENTITY;
   params->progress = NULL;
   params->progress_user = NULL;
 }
@@ -136,6 +137,14 @@ ElStatus el_validate_params(const ElParams *params, ElError *err)
                         EL_ERR_INVALID_ARGUMENT,
                         "rotation smoothing %g is invalid; it must be a finite number >= 0",
                         params->rotation_smoothing);
+  }
+  if ((int)params->detail_start < 0 || (int)params->detail_start >= EL_DETAIL_START_COUNT) {
+    return el_error_set(err,
+                        EL_ERR_INVALID_ARGUMENT,
+                        "detail start %d is invalid; it must be %d (identity) or %d (linear)",
+                        (int)params->detail_start,
+                        EL_DETAIL_START_IDENTITY,
+                        EL_DETAIL_START_LINEAR);
   }
   el_error_clear(err);
   return EL_OK;

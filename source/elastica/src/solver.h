@@ -492,9 +492,10 @@ struct ElBind {
   ElIterative iter;
   int use_detail;
   ElDetailState detail;
-  /* Detail modes with the direct solver: the bind of the same mesh and parameters with
-   * detail NONE. A deform without a warm start begins from its solution for the same
-   * targets (detail.c); NULL where it could not be built (the start is then R = I). */
+  /* Detail modes with detail_start LINEAR: the bind of the same mesh and parameters with
+   * detail NONE (ARAP: the thin plate), on the same solver. A deform without a warm start begins
+   * from its solution for the same targets (detail.c); NULL where it could not be built (the start
+   * is then R = I). */
   ElBind *linear_start;
   /* deform workspaces, all allocated at bind */
   double *dc;        /* num_con x 3 constrained displacements */
