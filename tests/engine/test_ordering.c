@@ -15,6 +15,8 @@
  *  3. the factorization pinned to one thread (max-active-levels 0) gives the same bits as
  *     with CHOLMOD's own 4-thread OpenMP loops (BLAS on one thread in both: OpenBLAS with
  *     two threads gives other bits);
+ *     the engine's factor (allocated before the factorization for huge pages) has the bits
+ *     of CHOLMOD's own factorization with the same ordering;
  *  4. el_sparse_product gives the bits of cholmod_l_ssmult (sorted) on L, and the in-place
  *     Laplacian assembly gives the bits of a triplet assembly of the same weights (cotangent
  *     and constant Laplacians), pattern included.
@@ -321,6 +323,29 @@ static void test_factor_threads(void)
   system_free(&s);
 }
 
+/* The engine's factor (numeric factor allocated before the factorization, its memory
+ * advised to huge pages) against CHOLMOD's own allocation, same ordering: the same bits. */
+static void test_factor_prealloc(void)
+{
+  System s;
+  system_build(&s, 160, 120);
+  ElDirect d;
+  ElError e;
+  TM_STATUS(el_direct_factor(&d, s.sys.M, 1, &s.cc, &e), EL_OK);
+  TM_CHECK(d.kind == EL_DIRECT_CHOLMOD && d.L->is_super, "not a supernodal CHOLMOD factor");
+  cholmod_factor *L = analyze(&s, d.L->Perm);
+  cholmod_sparse view = *s.sys.M;
+  view.stype = 1;
+  TM_CHECK(L->xtype == CHOLMOD_PATTERN && cholmod_l_factorize(&view, L, &s.cc), "factorize");
+  TM_CHECK(L->xsize == d.L->xsize && memcmp(L->x, d.L->x, sizeof(double) * L->xsize) == 0,
+           "the engine's factor differs from CHOLMOD's own of the same ordering");
+  printf("factor of %lld unknowns: the engine's preallocated factor has CHOLMOD's bits\n",
+         s.sys.n);
+  cholmod_l_free_factor(&L, &s.cc);
+  el_direct_free(&d, &s.cc);
+  system_free(&s);
+}
+
 static int same_sparse(const cholmod_sparse *A, const cholmod_sparse *B)
 {
   const SuiteSparse_long n = (SuiteSparse_long)A->ncol;
@@ -431,6 +456,7 @@ int main(void)
   test_dissect();
   test_bind_dissect();
   test_factor_threads();
+  test_factor_prealloc();
   test_assembly();
   printf("test_ordering: all checks passed\n");
   return 0;

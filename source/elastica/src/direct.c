@@ -199,7 +199,13 @@ static ElStatus direct_cholmod(ElDirect *d,
     cholmod_l_free_factor(&d->L, cc);
     return el_progress_cancelled(err, EL_STAGE_FACTORIZATION);
   }
-  const int ok = cholmod_l_factorize(&view, d->L, cc);
+  /* the numeric factor allocated here, not by cholmod_l_factorize (which reuses a numeric
+   * factor of the same pattern), so that its memory gets huge pages before CHOLMOD first
+   * writes it (hugepages.c: a third of the 1M factorization's time was page faults) */
+  if (d->L->is_super && cholmod_l_change_factor(CHOLMOD_REAL, 1, 1, 1, 1, d->L, cc)) {
+    el_advise_huge_pages(d->L->x, sizeof(double) * d->L->xsize);
+  }
+  const int ok = cc->status >= CHOLMOD_OK && cholmod_l_factorize(&view, d->L, cc);
   if (!ok || cc->status < CHOLMOD_OK || cc->status == CHOLMOD_NOT_POSDEF) {
     *r_not_posdef = cc->status == CHOLMOD_NOT_POSDEF;
     cholmod_l_free_factor(&d->L, cc);

@@ -168,6 +168,10 @@ ElStatus el_cholmod_error(const cholmod_common *cc, ElError *err, const char *wh
 #endif
     ;
 
+/* hugepages.c: asks for huge pages for [p, p + bytes), memory not yet written (a large
+ * allocation of the bind); no effect on small ranges or where the kernel has none. */
+void el_advise_huge_pages(void *p, size_t bytes);
+
 /* rotation.c: the proper rotation R (row-major 3 x 3) minimizing sum_k |e'_k - R e_k|^2
  * given M = sum_k e'_k e_k^T (row-major); the identity where M has rank < 2. */
 void el_best_rotation(const double M[9], double R[9]);

@@ -254,6 +254,8 @@ cholmod_sparse *el_build_laplacian(
     el_cholmod_error(cc, err, "allocating the Laplacian");
     return NULL;
   }
+  el_advise_huge_pages(a.L->i, sizeof(SuiteSparse_long) * nnz_max);
+  el_advise_huge_pages(a.L->x, sizeof(double) * nnz_max);
   lay_out(topo, &a);
   memset(a.L->x, 0, sizeof(double) * nnz_max);
 

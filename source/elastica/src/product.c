@@ -73,6 +73,8 @@ cholmod_sparse *el_sparse_product(const cholmod_sparse *A,
   }
   SuiteSparse_long *Cp = C->p, *Ci = C->i;
   double *Cx = C->x;
+  el_advise_huge_pages(Ci, sizeof(SuiteSparse_long) * (size_t)nnz);
+  el_advise_huge_pages(Cx, sizeof(double) * (size_t)nnz);
   for (SuiteSparse_long i = 0; i < nrow; i++) {
     mark[i] = -1;
   }
