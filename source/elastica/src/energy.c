@@ -193,32 +193,46 @@ int el_sparse_is_symmetric(const cholmod_sparse *A, cholmod_common *cc)
     return 1; /* symmetric storage */
   }
   cholmod_sparse *Am = (cholmod_sparse *)A; /* CHOLMOD's API is not const-correct */
+  /* Fast path, without a transpose (at 1M vertices one of 12M entries and 190 MB): when
+   * the pattern is symmetric, every stored (i, j) below the diagonal has its (j, i), found
+   * by a binary search in the sorted column i, and the largest |A_ij - A_ji| over them is
+   * the largest entry of A - A^T. A missing mirror entry falls through to A - A^T. */
+  if (A->packed && A->sorted) {
+    const SuiteSparse_long n = (SuiteSparse_long)A->ncol;
+    const SuiteSparse_long *Ap = A->p, *Ai = A->i;
+    const double *Ax = A->x;
+    int same_pattern = 1;
+    double amax = 0.0, dmax = 0.0;
+    for (SuiteSparse_long j = 0; j < n && same_pattern; j++) {
+      for (SuiteSparse_long k = Ap[j]; k < Ap[j + 1]; k++) {
+        const SuiteSparse_long i = Ai[k];
+        amax = fmax(amax, fabs(Ax[k]));
+        if (i <= j) {
+          continue;
+        }
+        const SuiteSparse_long m = el_sorted_find(Ai, Ap[i], Ap[i + 1], j);
+        if (m < 0) {
+          same_pattern = 0;
+          break;
+        }
+        dmax = fmax(dmax, fabs(Ax[k] - Ax[m]));
+      }
+    }
+    /* every (i, j) above the diagonal is then the mirror of one below, when the counts agree */
+    SuiteSparse_long lower = 0, upper = 0;
+    for (SuiteSparse_long j = 0; j < n && same_pattern; j++) {
+      for (SuiteSparse_long k = Ap[j]; k < Ap[j + 1]; k++) {
+        lower += Ai[k] > j;
+        upper += Ai[k] < j;
+      }
+    }
+    if (same_pattern && lower == upper) {
+      return dmax <= 1.0e-12 * amax;
+    }
+  }
   cholmod_sparse *AT = cholmod_l_transpose(Am, 1, cc);
   if (AT == NULL) {
     return 0;
-  }
-  /* Fast path: A and A^T are both sorted, so equal patterns can be compared entry by
-   * entry in O(nnz) without forming A - A^T. */
-  {
-    const SuiteSparse_long n = (SuiteSparse_long)A->ncol;
-    const SuiteSparse_long *Ap = A->p, *Ai = A->i, *Tp = AT->p, *Ti = AT->i;
-    const double *Ax = A->x, *Tx = AT->x;
-    int same_pattern = 1;
-    for (SuiteSparse_long j = 0; j <= n && same_pattern; j++) {
-      same_pattern = Ap[j] == Tp[j];
-    }
-    for (SuiteSparse_long k = 0; same_pattern && k < Ap[n]; k++) {
-      same_pattern = Ai[k] == Ti[k];
-    }
-    if (same_pattern) {
-      double amax = 0.0, dmax = 0.0;
-      for (SuiteSparse_long k = 0; k < Ap[n]; k++) {
-        amax = fmax(amax, fabs(Ax[k]));
-        dmax = fmax(dmax, fabs(Ax[k] - Tx[k]));
-      }
-      cholmod_l_free_sparse(&AT, cc);
-      return dmax <= 1.0e-12 * amax;
-    }
   }
   cholmod_sparse *D = add_scaled(Am, AT, 1.0, -1.0, cc);
   cholmod_l_free_sparse(&AT, cc);

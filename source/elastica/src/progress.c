@@ -2,13 +2,14 @@
  * progress.c - the bind's progress callback (ElParams.progress).
  *
  * Each stage covers a fixed share of the whole bind, estimated from the 100k- and
- * 1M-vertex bars of bench/ (the factorization dominates): topology 5 %, operators 15 %,
- * ordering 15 %, factorization 50 %, basis 15 %. The fraction reported is kept
- * non-decreasing, so a progress bar never moves back.
+ * 1M-vertex bars of bench/ (bench/README.md, 2026-12-17: at 1M 0.7 / 2.6 / 14 / 12 / 1.2 s,
+ * at 100k 0.17 / 0.32 / 1.0 / 0.5 / 0.04 s): topology 3 %, operators 10 %, ordering 42 %,
+ * factorization 40 %, basis 5 %. The fraction reported is kept non-decreasing, so a
+ * progress bar never moves back.
  */
 #include "solver.h"
 
-static const double stage_start[EL_BIND_STAGE_COUNT + 1] = {0.0, 0.05, 0.20, 0.35, 0.85, 1.0};
+static const double stage_start[EL_BIND_STAGE_COUNT + 1] = {0.0, 0.03, 0.13, 0.55, 0.95, 1.0};
 
 static const char *stage_name[EL_BIND_STAGE_COUNT] = {
     "topology", "operators", "ordering", "factorization", "basis"};
