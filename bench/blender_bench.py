@@ -26,6 +26,11 @@ artist pays per frame and per bind. Sanity checks (they fail the run): no NaN, b
 free vertices (the last column: the largest displacement from the modifier's input at the last
 frame), and the handle and fixed vertices of Discrete Elastica's output equal its input
 exactly.
+
+With --detail a third case runs Discrete Elastica in its ARAP mode with exactly 10 iterations
+per evaluation (detail_tolerance at its floor, so the stop never comes earlier), and the table
+gets the ratio of its net frame time to the linear one's, both on the general path (the Hook
+moves the handle): issue 7's "10 ARAP iterations take <= 10x one linear evaluation".
 """
 import math
 import os
@@ -44,7 +49,7 @@ CLI = os.environ.get("ELASTICA_CLI", os.path.join(ROOT, "build", "elastica"))
 
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-    opts = {"sizes": [3762, 9602, 101714], "frames": 12, "out": None}
+    opts = {"sizes": [3762, 9602, 101714], "frames": 12, "out": None, "detail": False}
     i = 0
     while i < len(argv):
         a = argv[i]
@@ -57,6 +62,9 @@ def parse_args():
         elif a == "--out":
             opts["out"] = argv[i + 1]
             i += 2
+        elif a == "--detail":
+            opts["detail"] = True
+            i += 1
         else:
             raise SystemExit("blender_bench.py: unknown option %r" % a)
     return opts
@@ -111,10 +119,14 @@ def build_scene(verts, faces, kind, frames):
     empty.rotation_euler = (math.radians(90.0), 0.0, 0.0)
     empty.keyframe_insert("rotation_euler", frame=frames)
 
-    if kind == "elastica":
+    if kind.startswith("elastica"):
         md = ob.modifiers.new("Elastica", "DISCRETE_ELASTICA")
         md.fixed_vertex_group = "Fixed"
         md.handle_vertex_group = "Handle"
+        if kind == "elastica-arap":
+            md.detail_type = "ARAP"
+            md.detail_iterations = 10
+            md.detail_tolerance = 1e-9
     else:
         md = ob.modifiers.new("Laplacian", "LAPLACIANDEFORM")
         md.vertex_group = "Anchors"
@@ -124,7 +136,7 @@ def build_scene(verts, faces, kind, frames):
 
 def press_bind(ob, md, kind):
     with bpy.context.temp_override(object=ob, active_object=ob):
-        if kind == "elastica":
+        if kind.startswith("elastica"):
             return bpy.ops.object.discrete_elastica_bind(modifier=md.name)
         return bpy.ops.object.laplaciandeform_bind(modifier=md.name)
 
@@ -156,7 +168,7 @@ def run_case(verts, faces, kind, frames):
     bind_s = time.perf_counter() - t0
     if res != {"FINISHED"}:
         raise SystemExit("%s: bind did not finish: %r" % (kind, res))
-    if kind == "elastica" and (not md.is_bound or md.error_message):
+    if kind.startswith("elastica") and (not md.is_bound or md.error_message):
         raise SystemExit("elastica: bind failed: %r" % md.error_message)
     frame_s = time_frames(scene, frames)
     # Sanity at the last frame: finite, and (elastica) exact at the constraints.
@@ -171,7 +183,7 @@ def run_case(verts, faces, kind, frames):
     moved = float(np.abs(out - inp).max())
     if moved < 0.5:
         raise SystemExit("%s: the free vertices did not follow the handle (%.3g)" % (kind, moved))
-    if kind == "elastica":
+    if kind.startswith("elastica"):
         con = fixed + handle
         if not np.array_equal(out[con], inp[con]):
             raise SystemExit("elastica: constrained vertices differ from the input")
@@ -189,7 +201,8 @@ def main():
         for n in opts["sizes"]:
             verts, faces = make_bar(n, tmp)
             r = {}
-            for kind in ("elastica", "laplacian"):
+            kinds = ("elastica", "laplacian") + (("elastica-arap",) if opts["detail"] else ())
+            for kind in kinds:
                 print("blender_bench: %d vertices, %s" % (len(verts), kind), file=sys.stderr,
                       flush=True)
                 r[kind] = run_case(verts, faces, kind, opts["frames"])
@@ -211,6 +224,14 @@ def main():
                      "| %.2f / %.2f |" % (
                          n, e["bind"], l["bind"], l["bind"] / e["bind"], e["frame"], e["net"],
                          l["frame"], l["net"], ratio, e["base"], e["moved"], l["moved"]))
+    if opts["detail"]:
+        lines += ["", "| vertices | ARAP bind | ARAP frame, 10 iterations (net) | linear frame (net) "
+                  "| ARAP / linear (net) |", "|---:|---:|---:|---:|---:|"]
+        for n, r in rows:
+            a, e = r["elastica-arap"], r["elastica"]
+            lines.append("| %d | %.4f | %.5f (%.5f) | %.5f (%.5f) | %.2f |" % (
+                n, a["bind"], a["frame"], a["net"], e["frame"], e["net"],
+                a["net"] / e["net"] if e["net"] > 0 else float("inf")))
     text = "\n".join(lines) + "\n"
     print(text)
     if opts["out"]:

@@ -10,10 +10,11 @@ iter=${1:-10}
 shift || true
 meshes=("$@")
 [ ${#meshes[@]} -gt 0 ] || meshes=(armadillo bunny00 refined_elephant)
+missing=()
 for p in libcgal-dev libcgal-demo libeigen3-dev g++; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p")
 done
-if [ ${#missing[@]:-0} -gt 0 ] 2>/dev/null; then
+if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 build="$ELASTICA_ROOT/build-bench-cgal"

@@ -82,14 +82,20 @@ static ElStatus alloc_common(
   /* unknowns per coordinate: the free vertices (hard) or every vertex of a triangle (soft) */
   const size_t n = (size_t)(soft ? part->num_active : part->num_free);
   const size_t n3 = 3 * (n > 0 ? n : 1);
-  const size_t nvs = (size_t)topo->num_verts, ntri3 = 3 * (size_t)topo->num_tris;
-  const size_t ncorner = (size_t)topo->vert_corner_start[topo->num_verts];
-  ds->tris = malloc(sizeof(int) * (ntri3 > 0 ? ntri3 : 1));
-  ds->corner_start = malloc(sizeof(int) * (nvs + 1));
-  ds->corners = malloc(sizeof(int) * (ncorner > 0 ? ncorner : 1));
+  const size_t nvs = (size_t)topo->num_verts;
+  /* DEND's corner fit reads the triangles and each vertex's corners, and its bind uses prev
+   * as scratch; ARAP needs none of them */
+  const int dend = ds->mode == EL_DETAIL_DEND;
+  const size_t ntri3 = dend ? 3 * (size_t)topo->num_tris : 0;
+  const size_t ncorner = dend ? (size_t)topo->vert_corner_start[topo->num_verts] : 0;
+  if (dend) {
+    ds->tris = malloc(sizeof(int) * (ntri3 > 0 ? ntri3 : 1));
+    ds->corner_start = malloc(sizeof(int) * (nvs + 1));
+    ds->corners = malloc(sizeof(int) * (ncorner > 0 ? ncorner : 1));
+    ds->prev = malloc(sizeof(double) * 3 * nvs);
+  }
   ds->rot = malloc(sizeof(double) * 9 * nvs);
   ds->corr = malloc(sizeof(double) * 3 * nvs);
-  ds->prev = malloc(sizeof(double) * 3 * nvs);
   ds->warm = malloc(sizeof(double) * 3 * nvs);
   ds->rot_plain = malloc(sizeof(double) * 9 * nvs);
   ds->rot_cand = malloc(sizeof(double) * 9 * nvs);
@@ -97,23 +103,26 @@ static ElStatus alloc_common(
   ds->cur = malloc(sizeof(double) * n3);
   ds->merit_trace = malloc(sizeof(double) * (size_t)ds->max_outer);
   ds->cand = malloc(sizeof(double) * n3);
-  ds->bytes = sizeof(int) * (ntri3 + nvs + 1 + ncorner) + sizeof(double) * (46 * nvs + 2 * n3);
+  ds->bytes = sizeof(int) * (dend ? ntri3 + nvs + 1 + ncorner : 0) +
+              sizeof(double) * (((dend ? 3 : 0) + 43) * nvs + 2 * n3);
   ElStatus st = el_anderson_init(&ds->aa, EL_DETAIL_ANDERSON_DEPTH, n3, err);
   if (st != EL_OK) {
     return st;
   }
   ds->bytes += ds->aa.bytes;
-  if (!ds->tris || !ds->corner_start || !ds->corners || !ds->rot || !ds->corr || !ds->prev ||
-      !ds->warm || !ds->rot_plain || !ds->rot_cand || !ds->per_vertex || !ds->cur || !ds->cand ||
-      !ds->merit_trace) {
+  if ((dend && (!ds->tris || !ds->corner_start || !ds->corners || !ds->prev)) || !ds->rot ||
+      !ds->corr || !ds->warm || !ds->rot_plain || !ds->rot_cand || !ds->per_vertex || !ds->cur ||
+      !ds->cand || !ds->merit_trace) {
     return el_error_set(err,
                         EL_ERR_NO_MEMORY,
                         "out of memory allocating the detail-mode data (%zu bytes)",
                         ds->bytes);
   }
-  memcpy(ds->tris, topo->tris, sizeof(int) * ntri3);
-  memcpy(ds->corner_start, topo->vert_corner_start, sizeof(int) * (nvs + 1));
-  memcpy(ds->corners, topo->vert_corners, sizeof(int) * ncorner);
+  if (dend) {
+    memcpy(ds->tris, topo->tris, sizeof(int) * ntri3);
+    memcpy(ds->corner_start, topo->vert_corner_start, sizeof(int) * (nvs + 1));
+    memcpy(ds->corners, topo->vert_corners, sizeof(int) * ncorner);
+  }
   for (size_t v = 0; v < nvs; v++) {
     memcpy(ds->rot + 9 * v, I3, sizeof(I3));
   }

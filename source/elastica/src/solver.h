@@ -340,9 +340,9 @@ typedef struct ElDetailState {
   int num_verts;
   int max_outer;        /* detail_iterations */
   double stop_distance; /* detail_tolerance * bbox diagonal */
-  int *tris;            /* copy of the triangles (3 * num_tris) */
-  int *corner_start;    /* vertex -> corners CSR (num_verts + 1) */
-  int *corners;         /* 3 * num_tris */
+  int *tris;            /* DEND: copy of the triangles (3 * num_tris); NULL for ARAP */
+  int *corner_start;    /* DEND: vertex -> corners CSR (num_verts + 1); NULL for ARAP */
+  int *corners;         /* DEND: 3 * num_tris; NULL for ARAP */
   double *rot;          /* 9 * num_verts per-vertex rotations, row-major (the local step's) */
   double *rot_plain;    /* 9 * num_verts: the rotations of the plain step's iterate */
   double *rot_cand;     /* 9 * num_verts: the rotations of the accelerated candidate */
@@ -354,7 +354,7 @@ typedef struct ElDetailState {
   double *merit_trace;
   ElAnderson aa;
   double *corr; /* 3 * num_verts, column-major: correction of the right-hand side */
-  double *prev; /* 3 * num_verts previous iterate (interleaved) */
+  double *prev; /* DEND: 3 * num_verts scratch of its bind; NULL for ARAP */
   double *warm; /* 3 * num_verts result of the previous deform (interleaved) */
   int have_warm;
   ElDend dend;
