@@ -218,7 +218,7 @@ typedef struct IndexCtx {
 static int index_token(const char *tok, int lineno, void *vctx)
 {
   IndexCtx *c = vctx;
-  long v;
+  long v = 0;
   int rc = vertex_index(
       c->path, lineno, tok, c->num_verts, "0-based integer", &v, c->err, c->errlen);
   if (rc)
