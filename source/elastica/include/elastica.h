@@ -144,8 +144,9 @@ typedef enum ElBindStage {
 
 /* Called by el_bind at the start and end of every stage and between the steps inside one
  * (the Laplacian and the energy, each ordering and each METIS call of the nested
- * dissection, each basis block solve), never from inside CHOLMOD's numeric factorization:
- * on the 1M-vertex bar of bench/, at most 1.4-2.0 s apart outside the factorization (on 2
+ * dissection, right after the numeric factorization, each basis block solve), never from
+ * inside CHOLMOD's numeric factorization:
+ * on the 1M-vertex bar of bench/, at most 1.3-2.2 s apart outside the factorization (on 2
  * loaded cores).
  * fraction: estimated progress of the whole bind in [0, 1], non-decreasing. Return 0 to
  * go on, non-zero to cancel: el_bind then frees everything and returns EL_ERR_CANCELLED.

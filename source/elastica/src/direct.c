@@ -218,6 +218,11 @@ static ElStatus direct_cholmod(ElDirect *d,
                             est_nnz,
                             est_nnz * sizeof(double) / 1.0e6);
   }
+  /* a cancel asked for during the numeric factorization takes effect as soon as it ends */
+  if (el_progress(progress, EL_STAGE_FACTORIZATION, 0.9)) {
+    cholmod_l_free_factor(&d->L, cc);
+    return el_progress_cancelled(err, EL_STAGE_FACTORIZATION);
+  }
   d->rcond = cholmod_l_rcond(d->L, cc);
   if (!(d->rcond >= EL_DIRECT_RCOND_MIN)) {
     const double rc = d->rcond;

@@ -13,7 +13,7 @@
  * METIS call on at most the whole graph's top separator or one leaf.
  *
  * Measured on the bars of bench/ (bench/README.md): at 1M vertices one METIS_NodeND call
- * takes 10-16 s; this one about as long in calls of at most 1.4-2.0 s, and its factor needs
+ * takes 10-17 s; this one about as long in calls of at most 1.3-2.2 s, and its factor needs
  * 9 % fewer flops (METIS's own top separators, with leaves of 32k nodes ordered better than
  * NodeND's deeper levels). A graph of at most leaf_max nodes is one METIS_NodeND call: the
  * METIS ordering itself.
