@@ -4,8 +4,10 @@
  * Asserted:
  *  1. a direct linear bind reports every stage in order (topology, operators, ordering,
  *     factorization, basis), fractions in [0, 1], non-decreasing, the last call (basis, 1);
- *     a DEND bind reports the basis stage only as that last call; the callback gets the
- *     user pointer;
+ *     a DEND bind reports the basis stage only as that last call; with detail_start LINEAR
+ *     it reports its linear start's bind inside the basis stage (several calls, still in
+ *     order and non-decreasing) and says so in ElBindInfo, with the iterative solver too;
+ *     the callback gets the user pointer;
  *  2. cancel at every call: for every k, a callback that returns non-zero at its k-th call
  *     makes el_bind return EL_ERR_CANCELLED with a message naming the stage it was in,
  *     *r_bind NULL and (under AddressSanitizer / LeakSanitizer) nothing leaked; this covers
@@ -73,15 +75,25 @@ static void check_order(const HtMesh *h, const ElParams *p, int expect_basis, co
     seen[log.stages[i]] = 1;
     basis_calls += log.stages[i] == EL_STAGE_BASIS;
   }
-  TM_CHECK(seen[0] && seen[1] && seen[2] && seen[3], "%s: a stage was not reported", what);
-  /* with a basis: its start (before its first block solve), each further block, its end;
-   * without: only the end of the bind */
+  /* the iterative set-up has no ordering */
+  TM_CHECK(seen[0] && seen[1] && (seen[2] || p->solver == EL_SOLVER_ITERATIVE) && seen[3],
+           "%s: a stage was not reported",
+           what);
+  /* with a basis (or a detail mode's linear start): its start (before its first block
+   * solve), each further block, its end; without: only the end of the bind */
   TM_CHECK(expect_basis ? basis_calls >= 2 : basis_calls == 1,
            "%s: %d basis-stage calls",
            what,
            basis_calls);
   TM_CHECK(log.stages[log.calls - 1] == EL_STAGE_BASIS, "%s: the last call is not the end", what);
   TM_NEAR(log.fractions[log.calls - 1], 1.0, 0.0);
+  ElBindInfo bi;
+  el_bind_info(b, &bi);
+  TM_CHECK(bi.linear_start ==
+               (p->detail != EL_DETAIL_NONE && p->detail_start == EL_DETAIL_START_LINEAR),
+           "%s: linear start %d",
+           what,
+           bi.linear_start);
   printf("%-28s %d progress calls, stages in order, ends at 1\n", what, log.calls);
   el_bind_free(b);
 }
@@ -173,6 +185,14 @@ int main(void)
   ElParams d = p;
   d.detail = EL_DETAIL_DEND;
   check_order(&h, &d, 0, "DEND");
+  ElParams dl = d;
+  dl.detail_start = EL_DETAIL_START_LINEAR;
+  check_order(&h, &dl, 1, "DEND, linear start");
+  {
+    ElParams di = dl;
+    di.solver = EL_SOLVER_ITERATIVE;
+    check_order(&h, &di, 1, "DEND iterative, linear start");
+  }
   check_cancel_everywhere(&h, &p, "CHOLMOD hard");
   p.constraint = EL_CONSTRAINT_SOFT;
   check_cancel_everywhere(&h, &p, "CHOLMOD soft");
@@ -182,6 +202,7 @@ int main(void)
   p.solver = EL_SOLVER_ITERATIVE;
   check_cancel_everywhere(&h, &p, "GMRES");
   check_cancel_everywhere(&h, &d, "DEND");
+  check_cancel_everywhere(&h, &dl, "DEND, linear start");
   test_orderings(&h);
   ht_free(&h);
   printf("test_progress: all checks passed\n");

@@ -21,12 +21,18 @@
  *
  * Start: a warm start (the previous deform of the same handle) begins with the previous
  * deform's rotations, so the first solve with unchanged targets returns the previous result
- * and stops there. Without one every rotation is the identity: the first solve is the linear
- * solve of the mode's own operator (ARAP: the membrane energy of W, as Sorkine and Alexa and
- * CGAL start; DEND: the linear energy plus the unturned edges). A harmonic interpolation of
- * the handles' rotations was measured as a start and rejected: on five of six real meshes it
- * ended, after 10 iterations, with a higher rigidity error than the identity (it spreads the
- * turn over the whole model, and the alternation does not undo that quickly).
+ * and stops there. Without one (the first deform, or after el_bind_reset_warm_start) every
+ * rotation is the identity, so the first solve is the mode's own linear solve (ARAP: the
+ * membrane energy of W, as Sorkine and Alexa and CGAL start; DEND: the linear energy plus the
+ * unturned edges), or, with detail_start LINEAR, the rotations are fitted to the linear
+ * energy's solution for the same targets (b->linear_start; ARAP and SR-ARAP: the thin
+ * plate), which already turns the surroundings of a turned handle. Measured with a 90 degree
+ * turn after 10 iterations (docs/method.md): ARAP 0.80 x the identity start's rigidity error
+ * on the armadillo but 1.02-1.08 x on the bar, the bunny and the elephant, so the identity
+ * stays the default; at 104k vertices the linear start halves the distance to the converged
+ * result after 30 iterations. A harmonic interpolation of the handles' rotations was
+ * measured as a start before and rejected: on five of six real meshes it ended, after 10
+ * iterations, with a higher rigidity error than the identity.
  *
  * Stop: when a solve moves no unknown vertex by more than detail_tolerance * bbox diagonal,
  * or after detail_iterations solves. Targets that leave the constraint right-hand side zero
@@ -76,14 +82,20 @@ static ElStatus alloc_common(
   /* unknowns per coordinate: the free vertices (hard) or every vertex of a triangle (soft) */
   const size_t n = (size_t)(soft ? part->num_active : part->num_free);
   const size_t n3 = 3 * (n > 0 ? n : 1);
-  const size_t nvs = (size_t)topo->num_verts, ntri3 = 3 * (size_t)topo->num_tris;
-  const size_t ncorner = (size_t)topo->vert_corner_start[topo->num_verts];
-  ds->tris = malloc(sizeof(int) * (ntri3 > 0 ? ntri3 : 1));
-  ds->corner_start = malloc(sizeof(int) * (nvs + 1));
-  ds->corners = malloc(sizeof(int) * (ncorner > 0 ? ncorner : 1));
+  const size_t nvs = (size_t)topo->num_verts;
+  /* DEND's corner fit reads the triangles and each vertex's corners, and its bind uses prev
+   * as scratch; ARAP needs none of them */
+  const int dend = ds->mode == EL_DETAIL_DEND;
+  const size_t ntri3 = dend ? 3 * (size_t)topo->num_tris : 0;
+  const size_t ncorner = dend ? (size_t)topo->vert_corner_start[topo->num_verts] : 0;
+  if (dend) {
+    ds->tris = malloc(sizeof(int) * (ntri3 > 0 ? ntri3 : 1));
+    ds->corner_start = malloc(sizeof(int) * (nvs + 1));
+    ds->corners = malloc(sizeof(int) * (ncorner > 0 ? ncorner : 1));
+    ds->prev = malloc(sizeof(double) * 3 * nvs);
+  }
   ds->rot = malloc(sizeof(double) * 9 * nvs);
   ds->corr = malloc(sizeof(double) * 3 * nvs);
-  ds->prev = malloc(sizeof(double) * 3 * nvs);
   ds->warm = malloc(sizeof(double) * 3 * nvs);
   ds->rot_plain = malloc(sizeof(double) * 9 * nvs);
   ds->rot_cand = malloc(sizeof(double) * 9 * nvs);
@@ -91,23 +103,26 @@ static ElStatus alloc_common(
   ds->cur = malloc(sizeof(double) * n3);
   ds->merit_trace = malloc(sizeof(double) * (size_t)ds->max_outer);
   ds->cand = malloc(sizeof(double) * n3);
-  ds->bytes = sizeof(int) * (ntri3 + nvs + 1 + ncorner) + sizeof(double) * (46 * nvs + 2 * n3);
+  ds->bytes = sizeof(int) * (dend ? ntri3 + nvs + 1 + ncorner : 0) +
+              sizeof(double) * (((dend ? 3 : 0) + 43) * nvs + 2 * n3);
   ElStatus st = el_anderson_init(&ds->aa, EL_DETAIL_ANDERSON_DEPTH, n3, err);
   if (st != EL_OK) {
     return st;
   }
   ds->bytes += ds->aa.bytes;
-  if (!ds->tris || !ds->corner_start || !ds->corners || !ds->rot || !ds->corr || !ds->prev ||
-      !ds->warm || !ds->rot_plain || !ds->rot_cand || !ds->per_vertex || !ds->cur || !ds->cand ||
-      !ds->merit_trace) {
+  if ((dend && (!ds->tris || !ds->corner_start || !ds->corners || !ds->prev)) || !ds->rot ||
+      !ds->corr || !ds->warm || !ds->rot_plain || !ds->rot_cand || !ds->per_vertex || !ds->cur ||
+      !ds->cand || !ds->merit_trace) {
     return el_error_set(err,
                         EL_ERR_NO_MEMORY,
                         "out of memory allocating the detail-mode data (%zu bytes)",
                         ds->bytes);
   }
-  memcpy(ds->tris, topo->tris, sizeof(int) * ntri3);
-  memcpy(ds->corner_start, topo->vert_corner_start, sizeof(int) * (nvs + 1));
-  memcpy(ds->corners, topo->vert_corners, sizeof(int) * ncorner);
+  if (dend) {
+    memcpy(ds->tris, topo->tris, sizeof(int) * ntri3);
+    memcpy(ds->corner_start, topo->vert_corner_start, sizeof(int) * (nvs + 1));
+    memcpy(ds->corners, topo->vert_corners, sizeof(int) * ncorner);
+  }
   for (size_t v = 0; v < nvs; v++) {
     memcpy(ds->rot + 9 * v, I3, sizeof(I3));
   }
@@ -306,6 +321,24 @@ static void swap_ptr(double **a, double **b)
   *b = t;
 }
 
+/* The cold start: ds->rot from the linear energy's solution for the same targets
+ * (b->linear_start: the same mesh, partition and unknowns, so its solution is already in this
+ * system's unknown order; bind.c checks that the sizes agree). X: the output positions. */
+static ElStatus linear_start(ElBind *b, ElIterativeResult *res, double *X, ElError *err)
+{
+  ElBind *L = b->linear_start;
+  ElDetailState *ds = &b->detail;
+  el_system_constraint_rhs(&L->sys, &L->part, b->dc, L->rhs_con);
+  const ElStatus st = el_bind_solve(L, L->rhs_con, L->sol, res, err);
+  if (st != EL_OK) {
+    return st;
+  }
+  el_scatter_solution(b, L->sol, X);
+  local_step(b, L->sol, X, ds->rot_plain);
+  swap_ptr(&ds->rot, &ds->rot_plain);
+  return EL_OK;
+}
+
 ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElError *err)
 {
   ElDetailState *ds = &b->detail;
@@ -330,15 +363,23 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
     return EL_OK;
   }
 
-  /* the start: the previous deform's rotations (a warm start), or the identity */
+  /* the start: the previous deform's rotations (a warm start), or the rotations of the
+   * linear energy's solution, or the identity */
+  ElStatus st = EL_OK;
   const int warm = ds->have_warm;
   if (!warm) {
     for (size_t v = 0; v < nvs; v++) {
       memcpy(ds->rot + 9 * v, I3, sizeof(I3));
     }
+    if (b->linear_start != NULL) {
+      st = linear_start(b, res, X, err);
+      if (st != EL_OK) {
+        return st;
+      }
+    }
   }
   build_rhs(b);
-  ElStatus st = el_bind_solve(b, b->rhs, b->sol, res, err);
+  st = el_bind_solve(b, b->rhs, b->sol, res, err);
   if (st != EL_OK) {
     return st;
   }
