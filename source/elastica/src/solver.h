@@ -340,9 +340,9 @@ typedef struct ElDetailState {
   int num_verts;
   int max_outer;        /* detail_iterations */
   double stop_distance; /* detail_tolerance * bbox diagonal */
-  int *tris;            /* copy of the triangles (3 * num_tris) */
-  int *corner_start;    /* vertex -> corners CSR (num_verts + 1) */
-  int *corners;         /* 3 * num_tris */
+  int *tris;            /* DEND: copy of the triangles (3 * num_tris); NULL for ARAP */
+  int *corner_start;    /* DEND: vertex -> corners CSR (num_verts + 1); NULL for ARAP */
+  int *corners;         /* DEND: 3 * num_tris; NULL for ARAP */
   double *rot;          /* 9 * num_verts per-vertex rotations, row-major (the local step's) */
   double *rot_plain;    /* 9 * num_verts: the rotations of the plain step's iterate */
   double *rot_cand;     /* 9 * num_verts: the rotations of the accelerated candidate */
@@ -354,7 +354,7 @@ typedef struct ElDetailState {
   double *merit_trace;
   ElAnderson aa;
   double *corr; /* 3 * num_verts, column-major: correction of the right-hand side */
-  double *prev; /* 3 * num_verts previous iterate (interleaved) */
+  double *prev; /* DEND: 3 * num_verts scratch of its bind; NULL for ARAP */
   double *warm; /* 3 * num_verts result of the previous deform (interleaved) */
   int have_warm;
   ElDend dend;
@@ -411,7 +411,8 @@ ElStatus el_arap_setup(ElDetailState *ds,
                        ElError *err);
 void el_arap_free(ElArap *ar, cholmod_common *cc);
 /* The local step: out_rot = the best proper rotation of every vertex's weighted 1-ring of the
- * positions X (SR-ARAP: plus the smoothing towards the neighbours' prev_rot, a Jacobi sweep).
+ * positions X (SR-ARAP: plus the smoothing towards the neighbours' prev_rot, a Jacobi sweep),
+ * each found from its own prev_rot (el_best_rotation_near).
  * Returns the energy sum_i sum_j w_ij |e'_ij - R_i e_ij|^2 (+ SR-ARAP's smoothing term with
  * the neighbours' prev_rot) of X with out_rot. */
 double el_arap_fit_rotations(const ElDetailState *ds,
@@ -491,6 +492,11 @@ struct ElBind {
   ElIterative iter;
   int use_detail;
   ElDetailState detail;
+  /* Detail modes with detail_start LINEAR: the bind of the same mesh and parameters with
+   * detail NONE (ARAP: the thin plate), on the same solver. A deform without a warm start begins
+   * from its solution for the same targets (detail.c); NULL where it could not be built (the start
+   * is then R = I). */
+  ElBind *linear_start;
   /* deform workspaces, all allocated at bind */
   double *dc;        /* num_con x 3 constrained displacements */
   double *rhs_con;   /* n x 3 constraint part of the right-hand side */
