@@ -8,7 +8,8 @@
   is unbound and its panel says the bind was cancelled;
 - Bind again, left to finish: the modifier is bound, evaluates without error and the handle
   follows its object.
-tests/blender/run.sh runs it with a window (no --background)."""
+tests/blender/run.sh runs it with a window (no --background); docs/images/bind_job_progress.png is
+such a screenshot."""
 import ctypes
 import os
 import sys

@@ -26,12 +26,18 @@ def plane_with_ngon():
     return ob, fixed, handle
 
 
-def check_matches_cli(what, got, ob, fixed, handle, matrix):
+def check_matches_cli(what, got, ob, fixed, handle, matrix, path):
     """The evaluated positions equal the engine's (the CLI's) for the same handle matrix,
-    within 1e-5 relative."""
+    within 1e-5 relative, and the evaluation took `path`: FAST when only the Handle Object
+    moved the handle, GENERAL (a solve) when a modifier before this one moved it."""
     err = rel_err(got, cli_deform(ob, fixed, handle, matrix))
-    print("%s: max relative difference to the CLI %.3g" % (what, err))
+    md = ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).modifiers["DiscreteElastica"]
+    print("%s: max relative difference to the CLI %.3g, %s path" % (what, err,
+                                                                   md.last_evaluation_path))
     check(err < 1e-5, "%s: differs from the engine by %.3g" % (what, err))
+    check(md.last_evaluation_path == path, "%s: %s path, expected %s"
+          % (what, md.last_evaluation_path, path))
+    check(path == "FAST" or md.is_factorized, "%s: the general path without a factor" % what)
 
 
 def test_quads_and_ngons_match_engine():
@@ -47,7 +53,7 @@ def test_quads_and_ngons_match_engine():
     got = evaluated_coords(ob)
     check(md.error_message == "", md.error_message)
     T = empty.matrix_world @ bind_world.inverted()
-    check_matches_cli("quads + n-gon", got, ob, fixed, handle, T)
+    check_matches_cli("quads + n-gon", got, ob, fixed, handle, T, "FAST")
 
 
 def test_hook_before_drives_handle():
@@ -63,7 +69,7 @@ def test_hook_before_drives_handle():
     hook_ob.location = t
     got = evaluated_coords(ob)
     check(md.error_message == "", md.error_message)
-    check_matches_cli("hook before", got, ob, fixed, handle, Matrix.Translation(t))
+    check_matches_cli("hook before", got, ob, fixed, handle, Matrix.Translation(t), "GENERAL")
 
 
 def test_shape_key_before_drives_handle():
@@ -83,7 +89,8 @@ def test_shape_key_before_drives_handle():
     bpy.context.scene.frame_set(10)
     got = evaluated_coords(ob)
     check(md.error_message == "", md.error_message)
-    check_matches_cli("shape key before", got, ob, fixed, handle, Matrix.Translation(t))
+    check_matches_cli("shape key before", got, ob, fixed, handle, Matrix.Translation(t),
+                      "GENERAL")
     bpy.context.scene.frame_set(1)
     check(np.abs(evaluated_coords(ob) - coords(ob.data)).max() < 1e-6,
           "back at frame 1 the mesh must rest again")
@@ -114,7 +121,7 @@ def test_armature_before_drives_handle():
     check(md.error_message == "", md.error_message)
     # The armature moves the handle rigidly by the bone's pose relative to its rest pose.
     M = pb.matrix @ pb.bone.matrix_local.inverted()
-    check_matches_cli("armature before", got, ob, fixed, handle, M)
+    check_matches_cli("armature before", got, ob, fixed, handle, M, "GENERAL")
 
 
 def test_subsurf_before_binds_the_subdivided_mesh():
