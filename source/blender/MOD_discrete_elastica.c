@@ -171,6 +171,19 @@ bool MOD_discrete_elastica_handle_remove(DiscreteElasticaModifierData *demd, con
   return true;
 }
 
+bool MOD_discrete_elastica_handle_move(DiscreteElasticaModifierData *demd,
+                                       const int index,
+                                       const int offset)
+{
+  const int to = index + offset;
+  if (index < 0 || index >= demd->handles_num || to < 0 || to >= demd->handles_num) {
+    return false;
+  }
+  SWAP(DiscreteElasticaHandle, demd->handles[index], demd->handles[to]);
+  demd->active_handle_index = to;
+  return true;
+}
+
 static void bind_job_slot_clear(ModifierData *md);
 
 void MOD_discrete_elastica_bind_free(DiscreteElasticaModifierData *demd)
@@ -1424,9 +1437,16 @@ static void draw_handles(const bContext *C, uiLayout *layout, PointerRNA *ob_ptr
                  UILST_LAYOUT_DEFAULT,
                  1,
                  UI_TEMPLATE_LIST_FLAG_NONE);
-  uiLayout *col = uiLayoutColumn(row, true);
-  uiItemO(col, "", ICON_ADD, "OBJECT_OT_discrete_elastica_handle_add");
-  uiItemO(col, "", ICON_REMOVE, "OBJECT_OT_discrete_elastica_handle_remove");
+  uiLayout *col = uiLayoutColumn(row, false);
+  uiLayout *sub = uiLayoutColumn(col, true);
+  uiItemO(sub, "", ICON_ADD, "OBJECT_OT_discrete_elastica_handle_add");
+  uiItemO(sub, "", ICON_REMOVE, "OBJECT_OT_discrete_elastica_handle_remove");
+  uiItemS(col);
+  sub = uiLayoutColumn(col, true);
+  uiItemEnumO_string(
+      sub, "", ICON_TRIA_UP, "OBJECT_OT_discrete_elastica_handle_move", "direction", "UP");
+  uiItemEnumO_string(
+      sub, "", ICON_TRIA_DOWN, "OBJECT_OT_discrete_elastica_handle_move", "direction", "DOWN");
 
   DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)ptr->data;
   const int active = demd->active_handle_index;

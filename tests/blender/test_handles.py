@@ -132,6 +132,24 @@ def test_one_motion_equals_one_handle_of_both_groups():
 def test_list_editing():
     ob, md, (a, b), fixed, top, middle = two_handle_bar(keyframes=False)
     check([h.vertex_group for h in md.handles] == ["Top", "Middle"], "handle order")
+    # Move up/down (the panel's arrows): the handles keep their groups and objects, and with
+    # disjoint groups the result does not depend on the order.
+    a.location.z += 0.3
+    before = evaluated_coords(ob)
+    with bpy.context.temp_override(object=ob, active_object=ob):
+        check(bpy.ops.object.discrete_elastica_handle_move(modifier=md.name, direction="UP")
+              == {"FINISHED"}, "move up failed")
+        check(bpy.ops.object.discrete_elastica_handle_move(modifier=md.name, direction="UP")
+              == {"CANCELLED"}, "moved the first handle up")
+    check([(h.vertex_group, h.object) for h in md.handles] == [("Middle", b), ("Top", a)]
+          and md.active_handle_index == 0, "move up: %s" % [h.vertex_group for h in md.handles])
+    after = evaluated_coords(ob)
+    check(md.error_message == "", md.error_message)
+    check(np.abs(after - before).max() < 1e-6, "reordering changed the result by %.3g"
+          % np.abs(after - before).max())
+    with bpy.context.temp_override(object=ob, active_object=ob):
+        bpy.ops.object.discrete_elastica_handle_move(modifier=md.name, direction="DOWN")
+    check([h.vertex_group for h in md.handles] == ["Top", "Middle"], "move down")
     check(md.handles[1].path_from_id() == 'modifiers["%s"].handles[1]' % md.name,
           "handle path %r" % md.handles[1].path_from_id())
     md.handles.remove(md.handles[0])
