@@ -46,8 +46,8 @@ run_blender stack      "${common[@]}" --python "$here/test_stack.py"
 run_blender copy_apply "${common[@]}" --python "$here/test_copy_apply.py"
 run_blender render     "${common[@]}" --python "$here/test_render.py"
 # Damaged bind data (issue 9): written by Blender, damaged in known ways, each case loaded in
-# a new process; the short-block case also under valgrind memcheck (about 35 s; any invalid
-# access fails it). ELASTICA_VALGRIND=0 skips that run.
+# a new process; the short rest-coordinate and basis blocks also under valgrind memcheck (about
+# 35 s each; any invalid access fails them). ELASTICA_VALGRIND=0 skips those runs.
 run_blender damaged_write "${common[@]}" --python "$here/test_damaged_write.py"
 while read -r case expect; do
   run_blender "damaged_$case" "${common[@]}" "$ELASTICA_ARTIFACTS/damaged/$case.blend" \
@@ -56,9 +56,11 @@ done < <(cat "$ELASTICA_ARTIFACTS/damaged/cases.txt" 2>/dev/null || echo "cases.
 if [ "${ELASTICA_VALGRIND:-1}" = 1 ]; then
   BL_PLAIN="$BL"
   BL="valgrind"
-  PYTHONMALLOC=malloc run_blender damaged_short_block_valgrind --tool=memcheck --error-exitcode=3 \
-    --leak-check=no --num-callers=30 "$BL_PLAIN" "${common[@]}" \
-    "$ELASTICA_ARTIFACTS/damaged/short_block.blend" --python "$here/test_damaged_read.py" -- short_block damaged
+  for case in short_block short_basis; do
+    PYTHONMALLOC=malloc run_blender "damaged_${case}_valgrind" --tool=memcheck --error-exitcode=3 \
+      --leak-check=no --num-callers=30 "$BL_PLAIN" "${common[@]}" \
+      "$ELASTICA_ARTIFACTS/damaged/$case.blend" --python "$here/test_damaged_read.py" -- "$case" damaged
+  done
   BL="$BL_PLAIN"
 fi
 # The UI test opens a real window (no --background) under Xvfb, on a scene saved first.
