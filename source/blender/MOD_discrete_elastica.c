@@ -1134,6 +1134,13 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
     handle_affine_from_matrix(mat, rt->affine);
   }
 
+  /* The detail modes warm-start from the previous evaluation, which makes the viewport fast
+   * but the result depend on the frames evaluated before. A render starts every frame cold, so
+   * a frame renders the same in any order, alone or in a chunk of a render farm. */
+  if (DEG_get_mode(ctx->depsgraph) == DAG_EVAL_RENDER) {
+    el_bind_reset_warm_start(rt->bind);
+  }
+
   ElError err;
   ElDeformInfo info;
   if (el_deform_handles(rt->bind, &vertexCos[0][0], rt->affine, &vertexCos[0][0], &info, &err) !=

@@ -1,5 +1,7 @@
 """A Workbench render of the deformed bar (needs a GL context: run under Xvfb). Asserts the
-image shows the bar (not empty) and that the deformed frame differs from the rest frame."""
+image shows the bar (not empty) and that the deformed frame differs from the rest frame, and
+that a detail mode renders a frame the same whatever was rendered before it (renders start
+every frame cold: a render farm's chunks give the frames of one local render)."""
 import os
 import sys
 
@@ -39,4 +41,36 @@ def test_workbench_render_of_deformed_bar():
     check(diff > 0.005, "deformed frame looks like the rest frame (%.4f)" % diff)
 
 
-run([test_workbench_render_of_deformed_bar])
+def test_detail_mode_render_does_not_depend_on_the_frames_before():
+    """ARAP at 2 iterations depends on its start (tests/blender/test_reference.py): frame 40
+    rendered as the last frame of an animation 30-40 (one render depsgraph evaluating 30..40 in
+    turn) and rendered alone must be the same image, and the same as a second render alone."""
+    reset_scene()
+    bar, md, empty = demo_scene.build(bind=False)
+    md.detail_type = "ARAP"
+    md.detail_iterations = 2
+    md.detail_tolerance = 1e-9
+    with bpy.context.temp_override(object=bar, active_object=bar):
+        bpy.ops.object.discrete_elastica_bind(modifier=md.name)
+    check(md.is_bound, "ARAP bar not bound: %r" % md.error_message)
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 30, 40
+    scene.render.filepath = os.path.join(ARTIFACTS, "render_arap_anim_####")
+    bpy.ops.render.render(animation=True)
+    anim_path = scene.render.frame_path(frame=40)
+    check(os.path.exists(anim_path), "animation frame 40 not written: %s" % anim_path)
+    img = bpy.data.images.load(anim_path)
+    anim = np.array(img.pixels[:], dtype=np.float32)
+    bpy.data.images.remove(img)
+    alone = render_frame(40, os.path.join(ARTIFACTS, "render_arap_alone.png")).ravel()
+    again = render_frame(40, os.path.join(ARTIFACTS, "render_arap_again.png")).ravel()
+    check(md.error_message == "", md.error_message)
+    print("ARAP frame 40: animation vs alone max pixel difference %.3g, alone vs again %.3g" %
+          (float(np.abs(anim - alone).max()), float(np.abs(alone - again).max())))
+    check(np.array_equal(alone, again), "two renders of frame 40 alone differ")
+    check(np.array_equal(anim, alone),
+          "frame 40 rendered after 30-39 differs from frame 40 rendered alone")
+
+
+run([test_workbench_render_of_deformed_bar,
+     test_detail_mode_render_does_not_depend_on_the_frames_before])
