@@ -22,8 +22,8 @@
  * measured and rejected: its separators do not separate the 2-ring graph, and the factor of
  * L^2 came out 7 times (100k) and 18 times (1M) bigger than METIS's.
  *
- * Deterministic: METIS starts its random numbers at a fixed seed in every call, and the
- * recursion runs on the calling thread in a fixed order.
+ * Deterministic: METIS restarts its random number generator from the same state in every call, and
+ * the recursion runs on the calling thread in a fixed order.
  */
 #include "solver.h"
 
