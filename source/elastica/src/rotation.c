@@ -24,6 +24,7 @@
  * or no convergence within EL_ROT_NEWTON_STEPS steps) it falls back to el_best_rotation.
  */
 #include "internal.h"
+#include "vec3.h"
 
 #include <math.h>
 #include <string.h>
@@ -112,9 +113,7 @@ void el_best_rotation(const double M[9], double R[9])
     }
   }
   /* proper V: v3 = v1 x v2 */
-  v[2][0] = v[0][1] * v[1][2] - v[0][2] * v[1][1];
-  v[2][1] = v[0][2] * v[1][0] - v[0][0] * v[1][2];
-  v[2][2] = v[0][0] * v[1][1] - v[0][1] * v[1][0];
+  el_v3_cross(v[0], v[1], v[2]);
   const double sk[2] = {s1, s2};
   for (int k = 0; k < 2; k++) {
     for (int r = 0; r < 3; r++) {
@@ -122,12 +121,11 @@ void el_best_rotation(const double M[9], double R[9])
     }
   }
   /* re-orthonormalize u2 against u1 (round-off when s2 << s1) */
-  const double d12 = u[0][0] * u[1][0] + u[0][1] * u[1][1] + u[0][2] * u[1][2];
+  const double d12 = el_v3_dot(u[0], u[1]);
   for (int r = 0; r < 3; r++) {
     u[1][r] -= d12 * u[0][r];
   }
-  const double n1 = sqrt(u[0][0] * u[0][0] + u[0][1] * u[0][1] + u[0][2] * u[0][2]);
-  const double n2 = sqrt(u[1][0] * u[1][0] + u[1][1] * u[1][1] + u[1][2] * u[1][2]);
+  const double n1 = sqrt(el_v3_dot(u[0], u[0])), n2 = sqrt(el_v3_dot(u[1], u[1]));
   if (!(n1 > 0.0) || !(n2 > 0.0)) {
     memcpy(R, I3, sizeof(I3));
     return;
@@ -136,9 +134,7 @@ void el_best_rotation(const double M[9], double R[9])
     u[0][r] /= n1;
     u[1][r] /= n2;
   }
-  u[2][0] = u[0][1] * u[1][2] - u[0][2] * u[1][1];
-  u[2][1] = u[0][2] * u[1][0] - u[0][0] * u[1][2];
-  u[2][2] = u[0][0] * u[1][1] - u[0][1] * u[1][0];
+  el_v3_cross(u[0], u[1], u[2]);
   for (int i = 0; i < 3; i++) {
     for (int j = 0; j < 3; j++) {
       R[3 * i + j] = u[0][i] * v[0][j] + u[1][i] * v[1][j] + u[2][i] * v[2][j];
@@ -162,27 +158,25 @@ static void mat3_mul(const double A[9], const double B[9], double R[9])
 static int reorthonormalize(double R[9])
 {
   double *r0 = R, *r1 = R + 3, *r2 = R + 6;
-  const double n0 = sqrt(r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2]);
+  const double n0 = sqrt(el_v3_dot(r0, r0));
   if (!(n0 > 0.0)) {
     return 0;
   }
   for (int k = 0; k < 3; k++) {
     r0[k] *= 1.0 / n0;
   }
-  const double d = r0[0] * r1[0] + r0[1] * r1[1] + r0[2] * r1[2];
+  const double d = el_v3_dot(r0, r1);
   for (int k = 0; k < 3; k++) {
     r1[k] -= d * r0[k];
   }
-  const double n1 = sqrt(r1[0] * r1[0] + r1[1] * r1[1] + r1[2] * r1[2]);
+  const double n1 = sqrt(el_v3_dot(r1, r1));
   if (!(n1 > 0.0)) {
     return 0;
   }
   for (int k = 0; k < 3; k++) {
     r1[k] *= 1.0 / n1;
   }
-  r2[0] = r0[1] * r1[2] - r0[2] * r1[1];
-  r2[1] = r0[2] * r1[0] - r0[0] * r1[2];
-  r2[2] = r0[0] * r1[1] - r0[1] * r1[0];
+  el_v3_cross(r0, r1, r2);
   return 1;
 }
 
