@@ -13,7 +13,7 @@ tmp=$(mktemp)
 done
 {
   echo "Discrete Elastica modifier for Blender $BLENDER_VERSION: DNA, defaults, RNA, registration,"
-  echo "bind operator and CMake. The modifier (MOD_discrete_elastica.c) and the engine"
+  echo "bind operator and CMake. The modifier (MOD_discrete_elastica*.c, .h) and the engine"
   echo "(intern/elastica) are copied in by scripts/prepare-blender-source.sh."
   echo
   cat "$tmp"

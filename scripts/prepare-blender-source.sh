@@ -21,10 +21,10 @@ if [ -d "$ELASTICA_ROOT/source/elastica" ]; then
   mkdir -p "$stage/intern/elastica"
   rsync -a --delete --exclude=CMakeLists.txt "$ELASTICA_ROOT/source/elastica/" "$stage/intern/elastica/"
 fi
-if [ -f "$ELASTICA_ROOT/source/blender/MOD_discrete_elastica.c" ]; then
-  cp "$ELASTICA_ROOT/source/blender/MOD_discrete_elastica.c" \
-    "$stage/source/blender/modifiers/intern/MOD_discrete_elastica.c"
-fi
+# The modifier and its bind-data checks (every MOD_discrete_elastica*.c and .h).
+for f in "$ELASTICA_ROOT"/source/blender/MOD_discrete_elastica*.[ch]; do
+  cp "$f" "$stage/source/blender/modifiers/intern/$(basename "$f")"
+done
 mkdir -p "$BLENDER_SRC"
 rsync -a --delete --checksum "$stage/" "$BLENDER_SRC/"
 log "patched source at $BLENDER_SRC"

@@ -35,7 +35,6 @@
 #include "BLI_utildefines.h"
 
 #include "BLI_alloca.h"
-#include "BLI_endian_switch.h"
 #include "BLI_math.h"
 #include "BLI_string.h"
 
@@ -73,6 +72,7 @@
 #include "DEG_depsgraph_query.h"
 
 #include "MOD_discrete_elastica.h"
+#include "MOD_discrete_elastica_bind_data.h"
 #include "MOD_ui_common.h"
 #include "MOD_util.h"
 
@@ -1627,16 +1627,20 @@ static void blendWrite(BlendWriter *writer, const ID *id_owner, const ModifierDa
   }
 }
 
-/**
- * The settings a file holds, each checked against its RNA range (enums against their items).
- * \return false when one was outside: it is set to its default or clamped.
- */
-static bool settings_validate(DiscreteElasticaModifierData *demd)
+/** The settings a file holds, each with its RNA range (or its enum's items), for the checks. */
+#define DELASTICA_ENUM_ITEMS_MAX 16
+typedef struct SettingRanges {
+  DiscreteElasticaEnumSetting enums[5];
+  int enum_items[5][DELASTICA_ENUM_ITEMS_MAX];
+  DiscreteElasticaFloatSetting floats[7];
+  DiscreteElasticaIntSetting ints[2];
+} SettingRanges;
+
+static void setting_ranges_get(DiscreteElasticaModifierData *demd, SettingRanges *r_ranges)
 {
   const DiscreteElasticaModifierData *def = DNA_struct_default_get(DiscreteElasticaModifierData);
   PointerRNA ptr;
   RNA_pointer_create(NULL, &RNA_DiscreteElasticaModifier, demd, &ptr);
-  bool valid = true;
 
   const struct {
     const char *name;
@@ -1649,19 +1653,27 @@ static bool settings_validate(DiscreteElasticaModifierData *demd)
       {"solver_type", &demd->solver, def->solver},
       {"detail_type", &demd->detail, def->detail},
   };
+  BLI_STATIC_ASSERT(ARRAY_SIZE(enums) == ARRAY_SIZE(r_ranges->enums), "enum settings");
   for (int i = 0; i < ARRAY_SIZE(enums); i++) {
     PropertyRNA *prop = RNA_struct_find_property(&ptr, enums[i].name);
     const EnumPropertyItem *items;
     bool free_items;
     RNA_property_enum_items(NULL, &ptr, prop, &items, NULL, &free_items);
-    const char *identifier;
-    if (!RNA_enum_identifier(items, *enums[i].value, &identifier)) {
-      *enums[i].value = enums[i].value_default;
-      valid = false;
+    int items_num = 0;
+    for (const EnumPropertyItem *item = items; item->identifier != NULL; item++) {
+      /* Separators and headings (empty identifiers) are no values. */
+      if (item->identifier[0] != '\0') {
+        BLI_assert(items_num < DELASTICA_ENUM_ITEMS_MAX);
+        if (items_num < DELASTICA_ENUM_ITEMS_MAX) {
+          r_ranges->enum_items[i][items_num++] = item->value;
+        }
+      }
     }
     if (free_items) {
       MEM_freeN((void *)items);
     }
+    r_ranges->enums[i] = (DiscreteElasticaEnumSetting){
+        enums[i].value, r_ranges->enum_items[i], items_num, enums[i].value_default};
   }
 
   const struct {
@@ -1676,14 +1688,12 @@ static bool settings_validate(DiscreteElasticaModifierData *demd)
       {"detail_tolerance", &demd->detail_tolerance},
       {"rotation_smoothing", &demd->rotation_smoothing},
   };
+  BLI_STATIC_ASSERT(ARRAY_SIZE(floats) == ARRAY_SIZE(r_ranges->floats), "float settings");
   for (int i = 0; i < ARRAY_SIZE(floats); i++) {
-    float min, max;
-    RNA_property_float_range(&ptr, RNA_struct_find_property(&ptr, floats[i].name), &min, &max);
-    const float value = *floats[i].value;
-    if (!(value >= min && value <= max)) { /* NaN fails both. */
-      *floats[i].value = isfinite(value) ? clamp_f(value, min, max) : min;
-      valid = false;
-    }
+    DiscreteElasticaFloatSetting *s = &r_ranges->floats[i];
+    s->value = floats[i].value;
+    RNA_property_float_range(
+        &ptr, RNA_struct_find_property(&ptr, floats[i].name), &s->min, &s->max);
   }
 
   const struct {
@@ -1693,159 +1703,83 @@ static bool settings_validate(DiscreteElasticaModifierData *demd)
       {"max_iterations", &demd->max_iterations},
       {"detail_iterations", &demd->detail_iterations},
   };
+  BLI_STATIC_ASSERT(ARRAY_SIZE(ints) == ARRAY_SIZE(r_ranges->ints), "int settings");
   for (int i = 0; i < ARRAY_SIZE(ints); i++) {
-    int min, max;
-    RNA_property_int_range(&ptr, RNA_struct_find_property(&ptr, ints[i].name), &min, &max);
-    if (*ints[i].value < min || *ints[i].value > max) {
-      *ints[i].value = clamp_i(*ints[i].value, min, max);
-      valid = false;
-    }
+    DiscreteElasticaIntSetting *s = &r_ranges->ints[i];
+    s->value = ints[i].value;
+    RNA_property_int_range(&ptr, RNA_struct_find_property(&ptr, ints[i].name), &s->min, &s->max);
   }
-  return valid;
-}
-
-static bool matrix_is_finite(const float mat[4][4])
-{
-  for (int i = 0; i < 4; i++) {
-    for (int j = 0; j < 4; j++) {
-      if (!isfinite(mat[i][j])) {
-        return false;
-      }
-    }
-  }
-  return true;
-}
-
-/** Most handles a file may hold (the engine's limit): a larger count is damage. */
-#define DELASTICA_HANDLES_MAX 4096
-
-/**
- * Reads the handle list and checks it: the block holds exactly `handles_num` handles (a block
- * of a file written with another handle layout has been converted to this one by the reader,
- * with its real count), every vertex group name ends within its field, every stored matrix is
- * finite and the active index is in the list. On a mismatch the handles the block really holds
- * are kept.
- * \return false when something was damaged (the bind is then dropped).
- */
-static bool handles_read(BlendDataReader *reader, DiscreteElasticaModifierData *demd)
-{
-  BLO_read_data_address(reader, &demd->handles);
-  bool valid = true;
-  int held = 0;
-  if (demd->handles != NULL) {
-    held = (int)min_zz(MEM_allocN_len(demd->handles) / sizeof(DiscreteElasticaHandle),
-                       DELASTICA_HANDLES_MAX);
-  }
-  if (demd->handles_num != held) {
-    valid = false;
-    demd->handles_num = held;
-  }
-  if (demd->handles_num == 0) {
-    MEM_SAFE_FREE(demd->handles);
-  }
-  for (int i = 0; i < demd->handles_num; i++) {
-    DiscreteElasticaHandle *handle = &demd->handles[i];
-    if (memchr(handle->vgroup_name, '\0', sizeof(handle->vgroup_name)) == NULL) {
-      handle->vgroup_name[sizeof(handle->vgroup_name) - 1] = '\0';
-      valid = false;
-    }
-    if (!matrix_is_finite(handle->bind_mat)) {
-      unit_m4(handle->bind_mat);
-      handle->flag &= ~MOD_DELASTICA_HANDLE_MAT_VALID;
-      valid = false;
-    }
-    handle->flag &= (MOD_DELASTICA_HANDLE_INVERT | MOD_DELASTICA_HANDLE_MAT_VALID);
-  }
-  if (demd->active_handle_index < 0 || demd->active_handle_index >= max_ii(demd->handles_num, 1)) {
-    demd->active_handle_index = 0;
-  }
-  return valid;
 }
 
 /**
- * Reads a float array of `num` floats (`num * 3` for a float3 array: `per_item` 3) and checks
- * its block length against the count before the byte swap of a file of the other endianness,
- * then every value for being finite. `skip` leading floats are not checked (the basis's header
- * words, stored bit for bit).
- * \return false when the block and its count disagree or a value is not finite.
- */
-static bool float_array_read(
-    BlendDataReader *reader, float **data, const int num, const int per_item, const int skip)
-{
-  BLO_read_data_address(reader, data);
-  const bool has_data = *data != NULL;
-  if (num < 0 || has_data != (num > 0)) {
-    return false;
-  }
-  if (!has_data) {
-    return true;
-  }
-  const size_t count = (size_t)num * (size_t)per_item;
-  if (MEM_allocN_len(*data) != sizeof(float) * count) {
-    return false;
-  }
-  if (BLO_read_requires_endian_switch(reader)) {
-    BLI_endian_switch_float_array(*data, (int)count);
-  }
-  for (size_t i = (size_t)skip; i < count; i++) {
-    if (!isfinite((*data)[i])) {
-      return false;
-    }
-  }
-  return true;
-}
-
-/** Floats of the fast-path basis for this many vertices and handles (as el_basis_size counts
- * them: an 8-float header, then 4 floats per vertex and handle). */
-#define DELASTICA_BASIS_HEADER 8
-static int64_t basis_expected_num(const int verts_num, const int handles_num)
-{
-  return DELASTICA_BASIS_HEADER + (int64_t)verts_num * 4 * (int64_t)max_ii(handles_num, 1);
-}
-
-/**
- * Reads the bind data and checks it before any use: every block has exactly the length its
- * count asks for (checked before the byte swap of a file of the other endianness), the counts
- * agree with each other (the basis with the vertex and handle counts), the stored matrices are
- * finite and every setting is within its RNA range. Damaged bind data is dropped: the modifier
- * is then unbound, passes the mesh through and its panel asks to bind again. The engine checks
- * the basis's header (which mesh, groups and settings it belongs to) when it is imported.
+ * Reads the bind data and checks it before any use (#MOD_discrete_elastica_bind_data_validate,
+ * a function without Blender headers that `tests/fuzz/` fuzzes): every block has exactly the
+ * length its count asks for (its real length, #MEM_allocN_len, compared before the byte swap of
+ * a file of the other endianness), the counts agree with each other (the basis with the vertex
+ * and handle counts), the stored matrices and values are finite, the handles' names end within
+ * their field and every setting is within its RNA range. Damaged bind data is dropped: the
+ * modifier is then unbound, passes the mesh through and its panel asks to bind again; the
+ * file's read report says why. The engine checks the basis's header (which mesh, groups and
+ * settings it belongs to) when it is imported.
  */
 static void blendRead(BlendDataReader *reader, ModifierData *md)
 {
   DiscreteElasticaModifierData *demd = (DiscreteElasticaModifierData *)md;
 
-  bool valid = handles_read(reader, demd);
-  valid &= settings_validate(demd);
-  /* Files from before the handle list: versioning moves this matrix to the first handle. */
-  if (!matrix_is_finite(demd->bind_handle_mat)) {
-    unit_m4(demd->bind_handle_mat);
-    demd->flag &= ~MOD_DELASTICA_HANDLE_MAT_VALID_DEPRECATED;
-    valid = false;
-  }
+  /* Only the addresses: nothing is read or swapped before the lengths are checked. */
+  BLO_read_data_address(reader, &demd->handles);
+  BLO_read_data_address(reader, &demd->bind_coords);
+  BLO_read_data_address(reader, &demd->bind_basis);
 
-  const bool has_coords = demd->bind_verts_num != 0 || demd->bind_coords != NULL;
-  if (demd->bind_verts_num < 0 || demd->bind_tris_num < 0 ||
-      (demd->bind_coords != NULL) != (demd->bind_tris_num > 0) ||
-      (has_coords && demd->bind_verts_num < 3)) {
-    valid = false;
-    BLO_read_data_address(reader, &demd->bind_coords);
-  }
-  else if (!float_array_read(reader, &demd->bind_coords, demd->bind_verts_num, 3, 0)) {
-    valid = false;
-  }
-
-  if (!float_array_read(
-          reader, &demd->bind_basis, demd->bind_basis_num, 1, DELASTICA_BASIS_HEADER) ||
-      (demd->bind_basis != NULL &&
-       (demd->bind_coords == NULL ||
-        demd->bind_basis_num != basis_expected_num(demd->bind_verts_num, demd->handles_num)))) {
-    valid = false;
+  SettingRanges ranges;
+  setting_ranges_get(demd, &ranges);
+  DiscreteElasticaBindData data = {
+      .handles = demd->handles,
+      .handles_len = demd->handles ? MEM_allocN_len(demd->handles) : 0,
+      .handle_layout =
+          {
+              .size = sizeof(DiscreteElasticaHandle),
+              .name_offset = offsetof(DiscreteElasticaHandle, vgroup_name),
+              .name_len = sizeof(demd->handles->vgroup_name),
+              .matrix_offset = offsetof(DiscreteElasticaHandle, bind_mat),
+              .flag_offset = offsetof(DiscreteElasticaHandle, flag),
+              .flag_mask = MOD_DELASTICA_HANDLE_INVERT | MOD_DELASTICA_HANDLE_MAT_VALID,
+              .flag_matrix_valid = MOD_DELASTICA_HANDLE_MAT_VALID,
+          },
+      .handles_num = &demd->handles_num,
+      .active_handle_index = &demd->active_handle_index,
+      /* Files from before the handle list: versioning moves this matrix to the first handle. */
+      .legacy_matrix = &demd->bind_handle_mat[0][0],
+      .flag = &demd->flag,
+      .flag_legacy_matrix_valid = MOD_DELASTICA_HANDLE_MAT_VALID_DEPRECATED,
+      .coords = demd->bind_coords,
+      .coords_len = demd->bind_coords ? MEM_allocN_len(demd->bind_coords) : 0,
+      .verts_num = demd->bind_verts_num,
+      .tris_num = demd->bind_tris_num,
+      .basis = demd->bind_basis,
+      .basis_len = demd->bind_basis ? MEM_allocN_len(demd->bind_basis) : 0,
+      .basis_num = demd->bind_basis_num,
+      .endian_switch = BLO_read_requires_endian_switch(reader),
+      .floats = ranges.floats,
+      .floats_num = ARRAY_SIZE(ranges.floats),
+      .ints = ranges.ints,
+      .ints_num = ARRAY_SIZE(ranges.ints),
+      .enums = ranges.enums,
+      .enums_num = ARRAY_SIZE(ranges.enums),
+  };
+  const eDiscreteElasticaBindDamage damage = MOD_discrete_elastica_bind_data_validate(&data);
+  if (demd->handles_num == 0) {
+    MEM_SAFE_FREE(demd->handles);
   }
 
   demd->eval_path = MOD_DELASTICA_EVAL_NONE;
   demd->eval_factorized = 0;
-  if (!valid) {
+  if (damage != DELASTICA_BIND_DATA_OK) {
+    BLO_reportf_wrap(BLO_read_data_reports(reader),
+                     RPT_WARNING,
+                     TIP_("Discrete Elastica modifier '%s': %s; its bind is dropped (bind again)"),
+                     md->name,
+                     MOD_discrete_elastica_bind_damage_str(damage));
     MOD_discrete_elastica_bind_free(demd);
     demd->flag |= MOD_DELASTICA_BIND_DAMAGED;
   }

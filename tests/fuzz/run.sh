@@ -1,9 +1,11 @@
 #!/bin/sh
-# run.sh - builds the libFuzzer targets of fuzz_readers.c (clang, -fsanitize=fuzzer,
-# address,undefined) and fuzzes each reader for SECONDS (default 40; five readers: about
-# 3.5 minutes with the build). Fails if any input crashes a reader, trips a sanitizer,
-# allocates more than 256 MB at once, takes more than 10 s, or breaks an invariant; the
-# input is kept in WORKDIR/<reader>/ (crash-*, timeout-*, oom-*) and its path printed.
+# run.sh - builds the libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined) of
+# fuzz_readers.c (one per reader of the CLI) and fuzz_bind_data.c (the checks of the modifier's
+# bind data in a .blend, source/blender/MOD_discrete_elastica_bind_data.c) and fuzzes each for
+# SECONDS (default 40; six targets: about 4.5 minutes with the build). Fails if any input
+# crashes a target, trips a sanitizer, allocates more than 256 MB at once, takes more than 10 s,
+# or breaks an invariant; the input is kept in WORKDIR/<target>/ (crash-*, timeout-*, oom-*) and
+# its path printed.
 #   usage: sh tests/fuzz/run.sh WORKDIR [SECONDS]
 set -eu
 W=${1:?usage: run.sh WORKDIR [SECONDS]}
@@ -22,14 +24,23 @@ for src in meshio polyfill textfile select clierr; do
   "$CC" $FLAGS -I"$CLI" -c "$CLI/$src.c" -o "$W/$src.o"
   OBJS="$OBJS $W/$src.o"
 done
+# shellcheck disable=SC2086
+"$CC" $FLAGS -I"$ROOT/source/elastica/include" \
+  -c "$ROOT/source/blender/MOD_discrete_elastica_bind_data.c" -o "$W/bind_data.o"
 fails=0
 n=0
-for reader in off obj ply index weights; do
+for reader in off obj ply index weights bind_data; do
   n=$((n + 1))
   exe="$W/fuzz_$reader"
-  # shellcheck disable=SC2086
-  "$CC" $FLAGS -fsanitize=fuzzer -DFUZZ_READER=$n -I"$CLI" "$HERE/fuzz_readers.c" $OBJS -lm \
-    -o "$exe"
+  if [ "$reader" = bind_data ]; then
+    # shellcheck disable=SC2086
+    "$CC" $FLAGS -fsanitize=fuzzer -I"$ROOT/source/blender" -I"$ROOT/source/elastica/include" \
+      "$HERE/fuzz_bind_data.c" "$W/bind_data.o" -lm -o "$exe"
+  else
+    # shellcheck disable=SC2086
+    "$CC" $FLAGS -fsanitize=fuzzer -DFUZZ_READER=$n -I"$CLI" "$HERE/fuzz_readers.c" $OBJS -lm \
+      -o "$exe"
+  fi
   # A scratch corpus: the inputs libFuzzer adds stay out of the repository.
   rm -rf "${W:?}/$reader"
   mkdir -p "$W/$reader/corpus"

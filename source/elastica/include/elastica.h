@@ -388,6 +388,23 @@ ElStatus el_deform_handles(ElBind *bind,
  * groups or other settings is refused (EL_ERR_SIZE_MISMATCH) instead of used.
  */
 
+/* Floats of the basis's header. */
+#define EL_BASIS_HEADER 8
+/* The most handles a mesh input may have: more would make the basis (16 bytes per vertex and
+ * handle) larger than any mesh it could serve; it also keeps 4 * num_handles well inside an
+ * int. */
+#define EL_MAX_HANDLES 4096
+
+/* Floats of the exported basis of a bind of num_verts vertices and num_handles handles (0:
+ * one, the HANDLE role without handle_index), what el_basis_size returns for it. Inline, so
+ * that a reader of saved bind data (Blender's .blend reader) checks a basis's length without
+ * linking the engine. */
+static inline long long el_basis_count(int num_verts, int num_handles)
+{
+  return EL_BASIS_HEADER +
+         (long long)num_verts * 4 * (long long)(num_handles > 1 ? num_handles : 1);
+}
+
 /* Threads of this handle's per-vertex loops: 0 = OpenMP's default (all cores; the default),
  * 1 = none, n = at most n. The positions are the same bits for any value. A busy machine
  * (more runnable threads than cores) can make a parallel loop wait for a thread that is

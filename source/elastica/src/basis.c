@@ -495,15 +495,13 @@ ElStatus el_deform_handles(ElBind *bind,
 
 #define EL_BASIS_MAGIC 0x31424C45u /* "ELB1" */
 #define EL_BASIS_VERSION 1u
-#define EL_BASIS_HEADER 8
 
 size_t el_basis_size(const ElBind *bind)
 {
   if (bind == NULL || !bind->has_basis) {
     return 0;
   }
-  const ElBasis *bs = &bind->basis;
-  return EL_BASIS_HEADER + (size_t)bs->num_verts * 4 * (size_t)bs->num_handles;
+  return (size_t)el_basis_count(bind->basis.num_verts, bind->basis.num_handles);
 }
 
 static void basis_header(const ElBasis *bs, unsigned int word[EL_BASIS_HEADER])
@@ -544,7 +542,7 @@ ElStatus el_basis_export(const ElBind *bind, float *r_basis, size_t count, ElErr
 
 ElStatus el_basis_load(ElBasis *bs, const float *blob, size_t count, ElError *err)
 {
-  const size_t size = EL_BASIS_HEADER + (size_t)bs->num_verts * 4 * (size_t)bs->num_handles;
+  const size_t size = (size_t)el_basis_count(bs->num_verts, bs->num_handles);
   if (blob == NULL || count < EL_BASIS_HEADER) {
     return el_error_set(err,
                         EL_ERR_SIZE_MISMATCH,

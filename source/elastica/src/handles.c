@@ -12,10 +12,6 @@
 
 #include <string.h>
 
-/* More handles than this would make the basis (16 bytes per vertex and handle) larger than
- * any mesh it could serve; it also keeps 4 * num_handles well inside an int. */
-#define EL_MAX_HANDLES 4096
-
 ElStatus el_handles_validate(const ElMeshInput *mesh, int *r_num_handles, ElError *err)
 {
   if (mesh->handle_index == NULL) {
