@@ -37,6 +37,7 @@
 #include "BLI_alloca.h"
 #include "BLI_math.h"
 #include "BLI_string.h"
+#include "BLI_task.h"
 
 #include "MEM_guardedalloc.h"
 
@@ -57,6 +58,7 @@
 #include "BKE_mesh_runtime.h"
 #include "BKE_mesh_wrapper.h"
 #include "BKE_modifier.h"
+#include "BKE_object.h"
 #include "BKE_screen.h"
 
 #include "UI_interface.h"
@@ -226,6 +228,13 @@ typedef struct DiscreteElasticaRuntime {
   uint64_t signature;
   /** Status of the last engine bind for this key (shown again without re-binding). */
   ElError bind_error;
+  /** What the last full check of the key saw (see #key_is_current): the session UUID of the
+   * object's own mesh it read the groups and triangles from (0: none, or the input was a mesh
+   * made by a modifier before this one) and its counts. */
+  unsigned int key_mesh_uuid;
+  int key_mesh_totedge;
+  int key_mesh_totloop;
+  int key_mesh_totpoly;
   /** Per-frame buffers, allocated once for `verts_num` and `handles_num`. */
   unsigned char *roles;
   double *weights;
@@ -300,7 +309,8 @@ static void freeRuntimeData(void *runtime_data_v)
 static DiscreteElasticaRuntime *runtime_ensure(DiscreteElasticaModifierData *demd, int verts_num)
 {
   DiscreteElasticaRuntime *rt = (DiscreteElasticaRuntime *)demd->modifier.runtime;
-  if (rt != NULL && (rt->kind != RUNTIME_EVAL || rt->verts_num != verts_num)) {
+  if (rt != NULL &&
+      (rt->kind != RUNTIME_EVAL || rt->verts_num != verts_num || rt->roles == NULL)) {
     runtime_free(rt);
     rt = NULL;
   }
@@ -338,6 +348,7 @@ static void runtime_bind_failed(DiscreteElasticaRuntime *rt,
   }
   rt->bind_error = *reason;
   rt->signature = 0;
+  rt->key_mesh_uuid = 0;
   BKE_modifier_set_error(ob, md, "Bind failed: %s", reason->message);
 }
 
@@ -394,6 +405,45 @@ static uint64_t hash_words(uint64_t h, const void *data, size_t len)
   return h;
 }
 
+/**
+ * The glue's loops over all vertices (or triangles) run on Blender's task scheduler, as other
+ * modifiers' do, over chunks of #DELASTICA_GRAIN items: enough work per task that the
+ * scheduler's cost is small next to it, few enough items that a 50k-vertex mesh spreads over
+ * the cores. The chunks are the same for any thread count, so results (and hashes) are too.
+ */
+#  define DELASTICA_GRAIN 4096
+
+static int chunks_num(const int items_num, const int grain)
+{
+  return (int)(((int64_t)items_num + grain - 1) / grain);
+}
+
+static void chunk_range(
+    const int chunk, const int items_num, const int grain, int *r_start, int *r_end)
+{
+  const int64_t start = (int64_t)chunk * grain;
+  *r_start = (int)(start < items_num ? start : items_num);
+  *r_end = (int)(start + grain < items_num ? start + grain : items_num);
+}
+
+/** Runs `func` on chunks 0 to `chunks - 1`, on all cores when there is more than one. */
+static void parallel_chunks(const int chunks,
+                            void *userdata,
+                            TaskParallelRangeFunc func,
+                            TaskParallelSettings *settings)
+{
+  settings->use_threading = chunks > 1;
+  settings->min_iter_per_thread = 1;
+  BLI_task_parallel_range(0, chunks, userdata, func, settings);
+}
+
+static void parallel_chunks_simple(const int chunks, void *userdata, TaskParallelRangeFunc func)
+{
+  TaskParallelSettings settings;
+  BLI_parallel_range_settings_defaults(&settings);
+  parallel_chunks(chunks, userdata, func, &settings);
+}
+
 static void set_message(ElError *r_err, const char *format, ...)
 {
   va_list args;
@@ -413,10 +463,79 @@ static float group_weight(const MDeformVert *dvert, const int index, const bool 
   return invert ? 1.0f - w : w;
 }
 
+/** What the role loop reads: the groups, looked up once. */
+typedef struct RolesTaskData {
+  const DiscreteElasticaModifierData *demd;
+  DiscreteElasticaRuntime *rt;
+  const MDeformVert *dvert_fixed;
+  int index_fixed;
+  bool invert_fixed;
+  const MDeformVert *dvert_handle;
+  const int *index_handle;
+  int verts_num;
+} RolesTaskData;
+
+/** What a chunk of the role loop counts: the fixed vertices, and which of the first 64 handles
+ * hold a vertex (the others are counted after the loop). */
+typedef struct RolesCount {
+  int fixed_num;
+  uint64_t handles_seen;
+} RolesCount;
+
+static void roles_task(void *__restrict userdata,
+                       const int chunk,
+                       const TaskParallelTLS *__restrict tls)
+{
+  const RolesTaskData *data = (const RolesTaskData *)userdata;
+  RolesCount *count = (RolesCount *)tls->userdata_chunk;
+  const DiscreteElasticaModifierData *demd = data->demd;
+  DiscreteElasticaRuntime *rt = data->rt;
+  int start, end;
+  chunk_range(chunk, data->verts_num, DELASTICA_GRAIN, &start, &end);
+  for (int i = start; i < end; i++) {
+    rt->roles[i] = EL_ROLE_FREE;
+    rt->weights[i] = 0.0;
+    rt->handle_index[i] = 0;
+    for (int h = 0; h < demd->handles_num; h++) {
+      const float w = group_weight(data->dvert_handle,
+                                   data->index_handle[h],
+                                   (demd->handles[h].flag & MOD_DELASTICA_HANDLE_INVERT) != 0,
+                                   i);
+      if (w > 0.0f) {
+        rt->roles[i] = EL_ROLE_HANDLE;
+        rt->weights[i] = min_ff(w, 1.0f);
+        rt->handle_index[i] = h;
+        if (h < 64) {
+          count->handles_seen |= (uint64_t)1 << h;
+        }
+        break;
+      }
+    }
+    if (rt->roles[i] == EL_ROLE_FREE) {
+      const float w = group_weight(data->dvert_fixed, data->index_fixed, data->invert_fixed, i);
+      if (w > 0.0f) {
+        rt->roles[i] = EL_ROLE_FIXED;
+        rt->weights[i] = min_ff(w, 1.0f);
+        count->fixed_num++;
+      }
+    }
+  }
+}
+
+static void roles_reduce(const void *__restrict UNUSED(userdata),
+                         void *__restrict chunk_join,
+                         void *__restrict chunk)
+{
+  RolesCount *join = (RolesCount *)chunk_join;
+  const RolesCount *count = (const RolesCount *)chunk;
+  join->fixed_num += count->fixed_num;
+  join->handles_seen |= count->handles_seen;
+}
+
 /**
- * Reads the vertex groups into `rt->roles`, `rt->weights` and `rt->handle_index`. A vertex
- * in a handle group is a handle vertex (the handle is what the user moves), of the first
- * handle in the list whose group holds it.
+ * Reads the vertex groups into `rt->roles`, `rt->weights` and `rt->handle_index` (on all
+ * cores). A vertex in a handle group is a handle vertex (the handle is what the user moves), of
+ * the first handle in the list whose group holds it.
  * \return false (with `r_err` set) when a group is unset, missing or empty or no vertex is
  * constrained.
  */
@@ -434,68 +553,49 @@ static bool read_roles(DiscreteElasticaModifierData *demd,
     return false;
   }
 
-  const MDeformVert *dvert_fixed = NULL;
-  int index_fixed = -1;
+  RolesTaskData data = {.demd = demd, .rt = rt, .index_fixed = -1, .verts_num = verts_num};
   if (has_fixed) {
-    MOD_get_vgroup(ob, mesh, demd->fixed_grp_name, &dvert_fixed, &index_fixed);
-    if (index_fixed == -1) {
+    MOD_get_vgroup(ob, mesh, demd->fixed_grp_name, &data.dvert_fixed, &data.index_fixed);
+    if (data.index_fixed == -1) {
       set_message(r_err, "Fixed vertex group '%s' not found", demd->fixed_grp_name);
       return false;
     }
   }
   /* One group lookup per handle; the per-vertex loop below then only reads weights. */
-  const MDeformVert *dvert_handle = NULL;
   int *index_handle = BLI_array_alloca(index_handle, (size_t)max_ii(demd->handles_num, 1));
-  int *handle_verts_num = BLI_array_alloca(handle_verts_num, (size_t)max_ii(demd->handles_num, 1));
   for (int h = 0; h < demd->handles_num; h++) {
     const DiscreteElasticaHandle *handle = &demd->handles[h];
     if (handle->vgroup_name[0] == '\0') {
       set_message(r_err, "Handle %d has no vertex group: set one or remove the handle", h + 1);
       return false;
     }
-    handle_verts_num[h] = 0;
-    MOD_get_vgroup(ob, mesh, handle->vgroup_name, &dvert_handle, &index_handle[h]);
+    MOD_get_vgroup(ob, mesh, handle->vgroup_name, &data.dvert_handle, &index_handle[h]);
     if (index_handle[h] == -1) {
       set_message(r_err, "Handle vertex group '%s' not found", handle->vgroup_name);
       return false;
     }
   }
-  const bool invert_fixed = (demd->flag & MOD_DELASTICA_INVERT_FIXED) != 0;
+  data.index_handle = index_handle;
+  data.invert_fixed = (demd->flag & MOD_DELASTICA_INVERT_FIXED) != 0;
 
-  int fixed_num = 0;
-  for (int i = 0; i < verts_num; i++) {
-    rt->roles[i] = EL_ROLE_FREE;
-    rt->weights[i] = 0.0;
-    rt->handle_index[i] = 0;
-    for (int h = 0; h < demd->handles_num; h++) {
-      const float w = group_weight(dvert_handle,
-                                   index_handle[h],
-                                   (demd->handles[h].flag & MOD_DELASTICA_HANDLE_INVERT) != 0,
-                                   i);
-      if (w > 0.0f) {
-        rt->roles[i] = EL_ROLE_HANDLE;
-        rt->weights[i] = min_ff(w, 1.0f);
-        rt->handle_index[i] = h;
-        handle_verts_num[h]++;
-        break;
-      }
-    }
-    if (rt->roles[i] == EL_ROLE_FREE) {
-      const float w = group_weight(dvert_fixed, index_fixed, invert_fixed, i);
-      if (w > 0.0f) {
-        rt->roles[i] = EL_ROLE_FIXED;
-        rt->weights[i] = min_ff(w, 1.0f);
-        fixed_num++;
-      }
-    }
-  }
+  RolesCount count = {0, 0};
+  TaskParallelSettings settings;
+  BLI_parallel_range_settings_defaults(&settings);
+  settings.userdata_chunk = &count;
+  settings.userdata_chunk_size = sizeof(count);
+  settings.func_reduce = roles_reduce;
+  parallel_chunks(chunks_num(verts_num, DELASTICA_GRAIN), &data, roles_task, &settings);
 
-  if (has_fixed && fixed_num == 0) {
+  if (has_fixed && count.fixed_num == 0) {
     set_message(r_err, "Fixed vertex group '%s' is empty", demd->fixed_grp_name);
     return false;
   }
   for (int h = 0; h < demd->handles_num; h++) {
-    if (handle_verts_num[h] == 0) {
+    bool seen = h < 64 && (count.handles_seen & ((uint64_t)1 << h)) != 0;
+    for (int i = 0; h >= 64 && !seen && i < verts_num; i++) {
+      seen = rt->roles[i] == EL_ROLE_HANDLE && rt->handle_index[i] == h;
+    }
+    if (!seen) {
       set_message(r_err,
                   demd->handles_num == 1 ? "Handle vertex group '%s' is empty" :
                                            "Handle vertex group '%s' is empty (or all its "
@@ -507,10 +607,63 @@ static bool read_roles(DiscreteElasticaModifierData *demd,
   return true;
 }
 
+/** Most chunks a signature hashes separately (their hashes are then hashed in order). */
+#  define SIGNATURE_CHUNKS_MAX 256
+
+typedef struct SignatureTaskData {
+  const DiscreteElasticaRuntime *rt;
+  const float (*rest_cos)[3];
+  const MLoopTri *looptris;
+  const MLoop *loops;
+  bool soft;
+  int verts_num, verts_grain;
+  int tris_num, tris_grain;
+  uint64_t verts_hash[SIGNATURE_CHUNKS_MAX];
+  uint64_t tris_hash[SIGNATURE_CHUNKS_MAX];
+} SignatureTaskData;
+
+static void signature_verts_task(void *__restrict userdata,
+                                 const int chunk,
+                                 const TaskParallelTLS *__restrict UNUSED(tls))
+{
+  SignatureTaskData *data = (SignatureTaskData *)userdata;
+  const DiscreteElasticaRuntime *rt = data->rt;
+  int start, end;
+  chunk_range(chunk, data->verts_num, data->verts_grain, &start, &end);
+  const size_t n = (size_t)(end - start);
+  uint64_t h = 14695981039346656037ULL;
+  h = hash_words(h, data->rest_cos[start], sizeof(float[3]) * n);
+  h = hash_words(h, rt->roles + start, n);
+  h = hash_words(h, rt->handle_index + start, sizeof(int) * n);
+  if (data->soft) {
+    /* Only the soft penalty depends on the weights; hard constraints use them in the targets. */
+    h = hash_words(h, rt->weights + start, sizeof(double) * n);
+  }
+  data->verts_hash[chunk] = h;
+}
+
+static void signature_tris_task(void *__restrict userdata,
+                                const int chunk,
+                                const TaskParallelTLS *__restrict UNUSED(tls))
+{
+  SignatureTaskData *data = (SignatureTaskData *)userdata;
+  int start, end;
+  chunk_range(chunk, data->tris_num, data->tris_grain, &start, &end);
+  uint64_t h = 14695981039346656037ULL;
+  for (int i = start; i < end; i++) {
+    const MLoopTri *lt = &data->looptris[i];
+    const unsigned int tri[3] = {
+        data->loops[lt->tri[0]].v, data->loops[lt->tri[1]].v, data->loops[lt->tri[2]].v};
+    h = hash_words(h, tri, sizeof(tri));
+  }
+  data->tris_hash[chunk] = h;
+}
+
 /**
  * Signature of what the factorization depends on besides the parameters: rest shape, roles,
- * soft weights and triangulation. Hashing is O(n) and cheap next to a solve; it lets a change
- * of the vertex groups, an undo or an edit that keeps the counts rebuild the system.
+ * soft weights and triangulation. O(n), on all cores (chunks hashed separately, the same
+ * chunks for any thread count); it runs when the engine handle is built and when
+ * #key_is_current cannot show cheaply that nothing it covers has changed.
  */
 static uint64_t compute_signature(const DiscreteElasticaRuntime *rt,
                                   const ElParams *params,
@@ -520,21 +673,80 @@ static uint64_t compute_signature(const DiscreteElasticaRuntime *rt,
                                   const int tris_num,
                                   const int verts_num)
 {
+  /* On the stack (4 KB): no allocation on the evaluations that run this every time. */
+  SignatureTaskData data_stack;
+  SignatureTaskData *data = &data_stack;
+  data->rt = rt;
+  data->rest_cos = rest_cos;
+  data->looptris = looptris;
+  data->loops = loops;
+  data->soft = params->constraint == EL_CONSTRAINT_SOFT;
+  data->verts_num = verts_num;
+  data->verts_grain = max_ii(DELASTICA_GRAIN, chunks_num(verts_num, SIGNATURE_CHUNKS_MAX));
+  data->tris_num = tris_num;
+  data->tris_grain = max_ii(DELASTICA_GRAIN, chunks_num(tris_num, SIGNATURE_CHUNKS_MAX));
+  const int verts_chunks = chunks_num(verts_num, data->verts_grain);
+  const int tris_chunks = chunks_num(tris_num, data->tris_grain);
+  parallel_chunks_simple(verts_chunks, data, signature_verts_task);
+  parallel_chunks_simple(tris_chunks, data, signature_tris_task);
+
   uint64_t h = 14695981039346656037ULL;
-  h = hash_words(h, rest_cos, sizeof(float[3]) * (size_t)verts_num);
-  h = hash_words(h, rt->roles, (size_t)verts_num);
-  h = hash_words(h, rt->handle_index, sizeof(int) * (size_t)verts_num);
   h = hash_words(h, &rt->handles_num, sizeof(rt->handles_num));
-  if (params->constraint == EL_CONSTRAINT_SOFT) {
-    /* Only the soft penalty depends on the weights; hard constraints use them in the targets. */
-    h = hash_words(h, rt->weights, sizeof(double) * (size_t)verts_num);
-  }
-  for (int i = 0; i < tris_num; i++) {
-    const unsigned int tri[3] = {
-        loops[looptris[i].tri[0]].v, loops[looptris[i].tri[1]].v, loops[looptris[i].tri[2]].v};
-    h = hash_words(h, tri, sizeof(tri));
-  }
+  h = hash_words(h, data->verts_hash, sizeof(uint64_t) * (size_t)verts_chunks);
+  h = hash_words(h, data->tris_hash, sizeof(uint64_t) * (size_t)tris_chunks);
   return h;
+}
+
+/** The engine's mesh arrays: the rest shape in double, the triangles' vertex indices. */
+typedef struct EngineArraysTaskData {
+  const float (*rest_cos)[3];
+  const MLoopTri *looptris;
+  const MLoop *loops;
+  int verts_num, tris_num;
+  double *co;
+  int *tris;
+} EngineArraysTaskData;
+
+static void engine_co_task(void *__restrict userdata,
+                           const int chunk,
+                           const TaskParallelTLS *__restrict UNUSED(tls))
+{
+  const EngineArraysTaskData *data = (const EngineArraysTaskData *)userdata;
+  int start, end;
+  chunk_range(chunk, data->verts_num, DELASTICA_GRAIN, &start, &end);
+  for (int i = start; i < end; i++) {
+    for (int k = 0; k < 3; k++) {
+      data->co[3 * i + k] = data->rest_cos[i][k];
+    }
+  }
+}
+
+static void engine_tris_task(void *__restrict userdata,
+                             const int chunk,
+                             const TaskParallelTLS *__restrict UNUSED(tls))
+{
+  const EngineArraysTaskData *data = (const EngineArraysTaskData *)userdata;
+  int start, end;
+  chunk_range(chunk, data->tris_num, DELASTICA_GRAIN, &start, &end);
+  for (int i = start; i < end; i++) {
+    for (int k = 0; k < 3; k++) {
+      data->tris[3 * i + k] = (int)data->loops[data->looptris[i].tri[k]].v;
+    }
+  }
+}
+
+/** Fills `r_co` (3 doubles per vertex) and `r_tris` (3 ints per triangle), on all cores. */
+static void engine_arrays_fill(const float (*rest_cos)[3],
+                               const MLoopTri *looptris,
+                               const MLoop *loops,
+                               const int tris_num,
+                               const int verts_num,
+                               double *r_co,
+                               int *r_tris)
+{
+  EngineArraysTaskData data = {rest_cos, looptris, loops, verts_num, tris_num, r_co, r_tris};
+  parallel_chunks_simple(chunks_num(verts_num, DELASTICA_GRAIN), &data, engine_co_task);
+  parallel_chunks_simple(chunks_num(tris_num, DELASTICA_GRAIN), &data, engine_tris_task);
 }
 
 /**
@@ -561,16 +773,7 @@ static bool runtime_bind(DiscreteElasticaRuntime *rt,
   }
   double *co = MEM_malloc_arrayN((size_t)verts_num * 3, sizeof(double), __func__);
   int *tris = MEM_malloc_arrayN((size_t)max_ii(tris_num, 1) * 3, sizeof(int), __func__);
-  for (int i = 0; i < verts_num; i++) {
-    co[3 * i + 0] = rest_cos[i][0];
-    co[3 * i + 1] = rest_cos[i][1];
-    co[3 * i + 2] = rest_cos[i][2];
-  }
-  for (int i = 0; i < tris_num; i++) {
-    tris[3 * i + 0] = (int)loops[looptris[i].tri[0]].v;
-    tris[3 * i + 1] = (int)loops[looptris[i].tri[1]].v;
-    tris[3 * i + 2] = (int)loops[looptris[i].tri[2]].v;
-  }
+  engine_arrays_fill(rest_cos, looptris, loops, tris_num, verts_num, co, tris);
 
   ElMeshInput input = {
       .num_verts = verts_num,
@@ -805,16 +1008,7 @@ static void bind_job_collect(DiscreteElasticaBindJob *job,
   const size_t nv = (size_t)verts_num;
   job->co = MEM_malloc_arrayN(nv * 3, sizeof(double), __func__);
   job->tris = MEM_malloc_arrayN((size_t)max_ii(tris_num, 1) * 3, sizeof(int), __func__);
-  for (size_t i = 0; i < nv; i++) {
-    for (int k = 0; k < 3; k++) {
-      job->co[3 * i + k] = rest_cos[i][k];
-    }
-  }
-  for (int i = 0; i < tris_num; i++) {
-    for (int k = 0; k < 3; k++) {
-      job->tris[3 * i + k] = (int)loops[looptris[i].tri[k]].v;
-    }
-  }
+  engine_arrays_fill(rest_cos, looptris, loops, tris_num, verts_num, job->co, job->tris);
   job->roles = job_dup(rt->roles, nv);
   job->weights = job_dup(rt->weights, sizeof(double) * nv);
   job->handle_index = job_dup(rt->handle_index, sizeof(int) * nv);
@@ -982,40 +1176,121 @@ static void unbound_report(DiscreteElasticaModifierData *demd, Object *ob, const
     BKE_modifier_set_error(ob, md, "Bind failed: %s", rt->bind_error.message);
     return;
   }
-  if (rt != NULL) {
+  /* No engine handle or buffers while unbound; only the input's vertex count, for the Bind
+   * operator (#MOD_discrete_elastica_input_verts_num). */
+  if (rt != NULL && (rt->bind != NULL || rt->roles != NULL)) {
     freeRuntimeData(rt);
-    md->runtime = NULL;
+    rt = NULL;
   }
+  if (rt == NULL) {
+    rt = MEM_callocN(sizeof(*rt), __func__);
+    rt->kind = RUNTIME_EVAL;
+    rt->handles_num = -1;
+    md->runtime = rt;
+  }
+  rt->verts_num = verts_num;
   if (demd->flag & MOD_DELASTICA_BIND_DAMAGED) {
     BKE_modifier_set_error(ob, md, "Bind data in this file is damaged: bind again");
   }
 }
 
-static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
-                                 const ModifierEvalContext *ctx,
-                                 Mesh *mesh,
-                                 float (*vertexCos)[3],
-                                 const int verts_num)
+int MOD_discrete_elastica_input_verts_num(const ModifierData *md_eval)
+{
+  const DiscreteElasticaRuntime *rt = md_eval ? (const DiscreteElasticaRuntime *)md_eval->runtime :
+                                                NULL;
+  return (rt != NULL && rt->kind == RUNTIME_EVAL) ? rt->verts_num : -1;
+}
+
+/**
+ * Whether the engine handle's key (settings, rest shape, roles, weights, handle indices,
+ * triangles) is known to be unchanged since the last evaluation checked it in full, without
+ * reading the vertex groups or hashing the rest mesh. This is what keeps an evaluation after
+ * bind (a handle object moved, a frame changed) free of O(n) work in the glue. It holds only
+ * when each input of the key is known not to have changed, from Blender's own bookkeeping:
+ * - the rest shape, settings, handle list and group names live in this modifier's data, which
+ *   only our code writes and the depsgraph replaces only by copying it (copyData, which resets
+ *   `eval_path`): `evaluated_before`, this very copy's previous evaluation succeeded (it set its
+ *   path), so it was checked and nothing has replaced it since;
+ * - the vertex groups and triangles are those of the object's own mesh (no modifier before this
+ *   one made another mesh: `input_is_object_mesh`), the same mesh as at that check (its session
+ *   UUID, never reused, and counts), and the depsgraph has not tagged it in this update (the
+ *   evaluated mesh changes only when the depsgraph copies the edited one, which it tags: edit
+ *   mode, weight paint, Python edits with `update()`, an undo; a new depsgraph tags every ID).
+ *   This is the test Corrective Smooth makes for its rest shape.
+ * The trade: an input changed behind the depsgraph's back (data written into the evaluated
+ * mesh directly) is no longer seen; everything else is, and anything that cannot be shown
+ * unchanged this way (a constructive or weight modifier before this one, edit mode, a copy,
+ * the first evaluation after loading) gets the full check, as before.
+ */
+/** The session UUID of the original of an evaluated mesh (copies made by the depsgraph have
+ * none of their own); unique in the session, never reused. */
+static unsigned int mesh_session_uuid(const Mesh *mesh)
+{
+  return mesh->id.orig_id != NULL ? mesh->id.orig_id->session_uuid : mesh->id.session_uuid;
+}
+
+static bool key_is_current(const DiscreteElasticaModifierData *demd,
+                           const DiscreteElasticaRuntime *rt,
+                           const ModifierEvalContext *ctx,
+                           const Mesh *mesh,
+                           const bool input_is_object_mesh,
+                           const bool evaluated_before,
+                           const ElParams *params,
+                           const int verts_num)
+{
+  if (!evaluated_before || !input_is_object_mesh || rt == NULL || rt->kind != RUNTIME_EVAL ||
+      rt->bind == NULL || rt->roles == NULL || rt->key_mesh_uuid == 0) {
+    return false;
+  }
+  if ((mesh->id.tag & LIB_TAG_COPIED_ON_WRITE) == 0 || (mesh->id.recalc & ID_RECALC_ALL) != 0 ||
+      mesh_session_uuid(mesh) != rt->key_mesh_uuid || mesh->totvert != verts_num ||
+      mesh->totedge != rt->key_mesh_totedge || mesh->totloop != rt->key_mesh_totloop ||
+      mesh->totpoly != rt->key_mesh_totpoly) {
+    return false;
+  }
+  if (rt->verts_num != verts_num || demd->bind_verts_num != verts_num ||
+      rt->handles_num != demd->handles_num || !params_equal(&rt->params, params)) {
+    return false;
+  }
+  /* A bind job's result waits in the original modifier: the full path takes it. */
+  const BindJobSlot *slot = bind_job_slot_get(
+      BKE_modifier_get_original(ctx->object, (ModifierData *)&demd->modifier));
+  return slot == NULL;
+}
+
+static void key_record(DiscreteElasticaRuntime *rt,
+                       const Mesh *mesh,
+                       const bool input_is_object_mesh)
+{
+  rt->key_mesh_uuid = input_is_object_mesh ? mesh_session_uuid(mesh) : 0;
+  rt->key_mesh_totedge = mesh->totedge;
+  rt->key_mesh_totloop = mesh->totloop;
+  rt->key_mesh_totpoly = mesh->totpoly;
+}
+
+/**
+ * \param input_is_object_mesh: `mesh` is the object's own (evaluated) mesh, as no modifier
+ * before this one made another (see #key_is_current).
+ */
+/**
+ * The full check of the engine handle's key, and the Bind step: reads the triangles and the
+ * vertex groups, hashes the rest mesh (#compute_signature), binds or collects a bind job's
+ * input when binding, takes a finished bind job's handle, and rebuilds the engine handle when
+ * the key changed. Records what it saw for #key_is_current.
+ * \return the runtime with a bound engine handle to deform with, or NULL when this evaluation
+ * ends here (an error is shown, or it was the Bind step).
+ */
+static DiscreteElasticaRuntime *discrete_elastica_key_check(DiscreteElasticaModifierData *demd,
+                                                            const ModifierEvalContext *ctx,
+                                                            Mesh *mesh,
+                                                            const bool input_is_object_mesh,
+                                                            const ElParams *params_in,
+                                                            const int verts_num,
+                                                            float (*vertexCos)[3])
 {
   ModifierData *md = &demd->modifier;
   Object *ob = ctx->object;
-
-  /* Until an evaluation succeeds: no path (every early return below is an error). */
-  const DiscreteElasticaRuntime *rt_prev = (const DiscreteElasticaRuntime *)md->runtime;
-  eval_report(demd,
-              ctx,
-              MOD_DELASTICA_EVAL_NONE,
-              (rt_prev && rt_prev->kind == RUNTIME_EVAL) ? bind_is_factorized(rt_prev->bind) : 0);
-
-  if (!(demd->flag & MOD_DELASTICA_BIND) && demd->bind_coords == NULL) {
-    unbound_report(demd, ob, verts_num);
-    return;
-  }
-  if (mesh == NULL) {
-    BKE_modifier_set_error(ob, md, "Discrete Elastica needs a mesh");
-    return;
-  }
-
+  const ElParams params = *params_in;
   const MLoopTri *looptris = BKE_mesh_runtime_looptri_ensure(mesh);
   const int tris_num = BKE_mesh_runtime_looptri_len(mesh);
   const MLoop *loops = BKE_mesh_loops(mesh);
@@ -1025,28 +1300,28 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
     if (demd->bind_verts_num != verts_num) {
       BKE_modifier_set_error(
           ob, md, "Vertices changed from %d to %d, bind again", demd->bind_verts_num, verts_num);
-      return;
+      return NULL;
     }
     if (demd->bind_tris_num != tris_num) {
       BKE_modifier_set_error(
           ob, md, "Faces changed (%d to %d triangles), bind again", demd->bind_tris_num, tris_num);
-      return;
+      return NULL;
     }
   }
   else if (!DEG_is_active(ctx->depsgraph)) {
     /* Binding writes into the original modifier: only from the active depsgraph. */
     BKE_modifier_set_error(ob, md, "Attempt to bind from inactive dependency graph");
-    return;
+    return NULL;
   }
   if (verts_num == 0 || tris_num == 0) {
     if (is_binding && verts_num > 0) {
       ElError no_faces = {EL_ERR_EMPTY_MESH, ""};
       BLI_strncpy(no_faces.message, "The mesh has no faces to deform", sizeof(no_faces.message));
       runtime_bind_failed(runtime_ensure(demd, verts_num), ob, md, &no_faces);
-      return;
+      return NULL;
     }
     BKE_modifier_set_error(ob, md, "The mesh has no faces to deform");
-    return;
+    return NULL;
   }
 
   DiscreteElasticaRuntime *rt = runtime_ensure(demd, verts_num);
@@ -1058,11 +1333,9 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
     else {
       BKE_modifier_set_error(ob, md, "%s", roles_err.message);
     }
-    return;
+    return NULL;
   }
 
-  ElParams params;
-  params_from_modifier(demd, &params);
   const float(*rest_cos)[3] = is_binding ? (const float(*)[3])vertexCos :
                                            (const float(*)[3])demd->bind_coords;
   const uint64_t signature = compute_signature(
@@ -1073,11 +1346,11 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
     /* The operator binds as a job: only its input is collected here. */
     bind_job_collect(
         slot->collect, rt, &params, rest_cos, looptris, loops, tris_num, verts_num, signature);
-    return;
+    return NULL;
   }
   if (is_binding) {
     bind_store(demd, ctx, rt, &params, rest_cos, looptris, loops, tris_num, verts_num, signature);
-    return;
+    return NULL;
   }
   if (slot != NULL && slot->state == BIND_JOB_DONE && slot->bind != NULL &&
       slot->signature == signature && slot->verts_num == verts_num &&
@@ -1116,7 +1389,52 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
   }
   if (rt->bind == NULL) {
     BKE_modifier_set_error(ob, md, "%s", rt->bind_error.message);
+    return NULL;
+  }
+  key_record(rt, mesh, input_is_object_mesh);
+  return rt;
+}
+
+static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
+                                 const ModifierEvalContext *ctx,
+                                 Mesh *mesh,
+                                 const bool input_is_object_mesh,
+                                 float (*vertexCos)[3],
+                                 const int verts_num)
+{
+  ModifierData *md = &demd->modifier;
+  Object *ob = ctx->object;
+  /* Whether this copy of the modifier has been evaluated successfully (copyData resets it). */
+  const bool evaluated_before = demd->eval_path != MOD_DELASTICA_EVAL_NONE;
+
+  /* Until an evaluation succeeds: no path (every early return below is an error). */
+  const DiscreteElasticaRuntime *rt_prev = (const DiscreteElasticaRuntime *)md->runtime;
+  eval_report(demd,
+              ctx,
+              MOD_DELASTICA_EVAL_NONE,
+              (rt_prev && rt_prev->kind == RUNTIME_EVAL) ? bind_is_factorized(rt_prev->bind) : 0);
+
+  if (!(demd->flag & MOD_DELASTICA_BIND) && demd->bind_coords == NULL) {
+    unbound_report(demd, ob, verts_num);
     return;
+  }
+  if (mesh == NULL) {
+    BKE_modifier_set_error(ob, md, "Discrete Elastica needs a mesh");
+    return;
+  }
+
+  const bool is_binding = (demd->bind_coords == NULL);
+  ElParams params;
+  params_from_modifier(demd, &params);
+  DiscreteElasticaRuntime *rt = (DiscreteElasticaRuntime *)md->runtime;
+  if (is_binding ||
+      !key_is_current(
+          demd, rt, ctx, mesh, input_is_object_mesh, evaluated_before, &params, verts_num)) {
+    rt = discrete_elastica_key_check(
+        demd, ctx, mesh, input_is_object_mesh, &params, verts_num, vertexCos);
+    if (rt == NULL) {
+      return;
+    }
   }
 
   /* Fixed vertices keep their input, handle vertices follow their handle's object (blended by
@@ -1166,15 +1484,21 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
 static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
                                  const ModifierEvalContext *ctx,
                                  Mesh *mesh,
+                                 const bool input_is_object_mesh,
                                  float (*vertexCos)[3],
                                  const int verts_num)
 {
-  UNUSED_VARS(mesh, vertexCos, verts_num);
+  UNUSED_VARS(mesh, input_is_object_mesh, vertexCos, verts_num);
   BKE_modifier_set_error(ctx->object, &demd->modifier, "Built without Discrete Elastica");
 }
 
 static void freeRuntimeData(void *UNUSED(runtime_data_v))
 {
+}
+
+int MOD_discrete_elastica_input_verts_num(const ModifierData *UNUSED(md_eval))
+{
+  return -1;
 }
 
 static void bind_job_slot_clear(ModifierData *UNUSED(md))
@@ -1226,11 +1550,27 @@ static void deformVerts(ModifierData *md,
                         float (*vertexCos)[3],
                         int verts_num)
 {
-  Mesh *mesh_src = MOD_deform_mesh_eval_get(ctx->object, NULL, mesh, NULL, verts_num, false);
+  /* No mesh from the stack: only deform modifiers come before this one, and the input is the
+   * object's own mesh. It is read as it is, rather than through a copy (which would compute
+   * its triangulation again on every evaluation), and the key check may rely on its update
+   * tags (see #key_is_current). */
+  Mesh *mesh_object = (mesh == NULL && ctx->object->type == OB_MESH) ?
+                          BKE_object_get_pre_modified_mesh(ctx->object) :
+                          NULL;
+  const bool input_is_object_mesh = mesh_object != NULL && mesh_object->edit_mesh == NULL &&
+                                    mesh_object->totvert == verts_num;
+  Mesh *mesh_src = input_is_object_mesh ?
+                       mesh_object :
+                       MOD_deform_mesh_eval_get(ctx->object, NULL, mesh, NULL, verts_num, false);
 
-  discrete_elastica_do((DiscreteElasticaModifierData *)md, ctx, mesh_src, vertexCos, verts_num);
+  discrete_elastica_do((DiscreteElasticaModifierData *)md,
+                       ctx,
+                       mesh_src,
+                       input_is_object_mesh,
+                       vertexCos,
+                       verts_num);
 
-  if (!ELEM(mesh_src, NULL, mesh)) {
+  if (!ELEM(mesh_src, NULL, mesh, mesh_object)) {
     BKE_id_free(NULL, mesh_src);
   }
 }
@@ -1249,7 +1589,8 @@ static void deformVertsEM(ModifierData *md,
     BKE_mesh_wrapper_ensure_mdata(mesh_src);
   }
 
-  discrete_elastica_do((DiscreteElasticaModifierData *)md, ctx, mesh_src, vertexCos, verts_num);
+  discrete_elastica_do(
+      (DiscreteElasticaModifierData *)md, ctx, mesh_src, false, vertexCos, verts_num);
 
   if (!ELEM(mesh_src, NULL, mesh)) {
     BKE_id_free(NULL, mesh_src);
@@ -1281,6 +1622,10 @@ static void copyData(const ModifierData *md, ModifierData *target, const int fla
   tdemd->handles = MEM_dupallocN(demd->handles);
   tdemd->bind_coords = MEM_dupallocN(demd->bind_coords);
   tdemd->bind_basis = MEM_dupallocN(demd->bind_basis);
+  /* A copy has not been evaluated: its first evaluation checks the key in full (see
+   * #key_is_current). */
+  tdemd->eval_path = MOD_DELASTICA_EVAL_NONE;
+  tdemd->eval_factorized = 0;
 }
 
 static void freeData(ModifierData *md)

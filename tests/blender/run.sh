@@ -42,6 +42,9 @@ run_blender handles_reload "${common[@]}" "$ELASTICA_ARTIFACTS/handles.blend" \
 run_blender legacy_file "${common[@]}" "$here/data/legacy_one_handle.blend" \
   --python "$here/test_legacy_file.py"
 run_blender errors     "${common[@]}" --python "$here/test_errors.py"
+# After bind, evaluations skip the key's O(n) check when the depsgraph shows nothing changed;
+# a triangulation, handle group or soft weight changed after bind must still be seen.
+run_blender key_change "${common[@]}" --python "$here/test_key_change.py"
 run_blender stack      "${common[@]}" --python "$here/test_stack.py"
 run_blender copy_apply "${common[@]}" --python "$here/test_copy_apply.py"
 run_blender render     "${common[@]}" --python "$here/test_render.py"
