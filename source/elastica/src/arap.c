@@ -233,6 +233,7 @@ static void fit_range(void *ctx, long lo, long hi)
       trace += R[a] * M[a];
     }
     vertex_energy[v] = fmax(squares - 2.0 * trace, 0.0);
+    vertex_energy[(size_t)ds->num_verts + (size_t)v] = squares;
   }
 }
 
@@ -241,14 +242,18 @@ double el_arap_fit_rotations(const ElDetailState *ds,
                              const double *rest,
                              const double *X,
                              const double *prev_rot,
-                             double *out_rot)
+                             double *out_rot,
+                             double *r_scale)
 {
   FitRange cx = {ds, rest, X, prev_rot, out_rot};
   el_parallel_range_weighted(threads, ds->num_verts, EL_ARAP_FIT_WEIGHT, fit_range, &cx);
-  double energy = 0.0;
-  for (int v = 0; v < ds->num_verts; v++) {
+  const size_t nvs = (size_t)ds->num_verts;
+  double energy = 0.0, scale = 0.0;
+  for (size_t v = 0; v < nvs; v++) {
     energy += ds->per_vertex[v];
+    scale += ds->per_vertex[nvs + v];
   }
+  *r_scale = scale;
   return energy;
 }
 

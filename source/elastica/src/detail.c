@@ -11,13 +11,22 @@
  *   DEND:           R_i = Q_i of thesis eqs. (67)-(68) (dend.c), corr = lambda_2 s (b(Q) - b(I)).
  *
  * Acceleration. The plain alternation converges linearly, and slowly for large turns (a
- * rigid motion of a small bar takes over 1,000 iterations to reach 1e-9). Each iteration
- * therefore also forms the Anderson-accelerated candidate from the last iterates
- * (anderson.c, Peng et al. 2018) and keeps whichever of the plain step and the candidate has
- * the lower merit: the energy the global step minimizes, sum w |e' - R e|^2 / 4 plus the soft
- * penalty. For ARAP the plain step never raises that energy, so the accepted iterates, and the
- * result after any number of iterations, decrease monotonically (test_arap asserts it); a
- * rejected candidate restarts the acceleration.
+ * rigid motion of a small bar takes over 1,000 iterations to reach 1e-9).
+ *   ARAP (and SR-ARAP without smoothing): the local step minimizes the energy for the
+ *   positions, so the merit f(x) = min_R E(x, R) / 4 (+ the soft penalty) has the gradient
+ *   M x - rhs(R(x)), and the alternation is the step x - M^-1 grad f. The iteration is
+ *   L-BFGS on f with the bind's factor as H_0 = M^-1 (lbfgs.c; Liu, Bouaziz and Kavan 2017),
+ *   so its first step is the plain one; a step is kept if it satisfies Armijo's condition up
+ *   to the merit's rounding, otherwise the history is dropped and the plain step taken, which
+ *   never raises the merit: the accepted iterates decrease monotonically (test_arap asserts
+ *   it). Measured on the 104k armadillo turned 90 degrees (docs/method.md): the merit's
+ *   excess over its minimum after 30, 60 and 100 solves is 0.55, 0.18 and 0.31 times that of
+ *   the Anderson iteration ARAP used before (after 10 solves 1.08 times), with half its
+ *   history's memory.
+ *   DEND and SR-ARAP: their rotations (DEND's corner fit, SR-ARAP's Jacobi sweep) do not
+ *   minimize the merit, so each iteration also forms the Anderson-accelerated candidate from
+ *   the last iterates (anderson.c, Peng et al. 2018) and keeps whichever of the plain step
+ *   and the candidate has the lower merit; a rejected candidate restarts the acceleration.
  *
  * Start: a warm start (the previous deform of the same handle) begins with the previous
  * deform's rotations, so the first solve with unchanged targets returns the previous result
@@ -51,6 +60,15 @@ static const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
  * vertices, tail turned 90 degrees, stop at 1e-4 of the diagonal: ARAP took 73 iterations with
  * 5 or 8, 38 with 10, 36 with 16; each difference costs 2 x 3 n doubles. */
 #define EL_DETAIL_ANDERSON_DEPTH 10
+/* Pairs kept by ARAP's quasi-Newton iteration. Measured on the 104k armadillo (90 degree
+ * turn): 5, 10, 20 and 40 pairs reach the same merit within 0.5 % after 10, 30 and 60
+ * solves; each pair costs 2 x 3 n doubles and two passes over them per iteration. */
+#define EL_DETAIL_QN_DEPTH 5
+/* The merit's rounding error in units of DBL_EPSILON times the sum of the squares it is the
+ * difference of (a generous bound for the per-vertex sums and the serial total). */
+#define EL_DETAIL_ROUNDING 64.0
+/* Armijo's sufficient-decrease constant of the quasi-Newton step (Nocedal and Wright). */
+#define EL_DETAIL_ARMIJO 1.0e-4
 
 void el_detail_free(ElDetailState *ds, cholmod_common *cc)
 {
@@ -69,6 +87,9 @@ void el_detail_free(ElDetailState *ds, cholmod_common *cc)
   free(ds->cur);
   free(ds->cand);
   el_anderson_free(&ds->aa);
+  el_lbfgs_free(&ds->qn);
+  free(ds->grad);
+  free(ds->grad_prev);
   free(ds->corr);
   free(ds->prev);
   free(ds->merit_trace);
@@ -99,17 +120,12 @@ static ElStatus alloc_common(
   ds->warm = malloc(sizeof(double) * 3 * nvs);
   ds->rot_plain = malloc(sizeof(double) * 9 * nvs);
   ds->rot_cand = malloc(sizeof(double) * 9 * nvs);
-  ds->per_vertex = malloc(sizeof(double) * (nvs > 0 ? nvs : 1));
+  ds->per_vertex = malloc(sizeof(double) * 2 * (nvs > 0 ? nvs : 1));
   ds->cur = malloc(sizeof(double) * n3);
   ds->merit_trace = malloc(sizeof(double) * (size_t)ds->max_outer);
   ds->cand = malloc(sizeof(double) * n3);
   ds->bytes = sizeof(int) * (dend ? ntri3 + nvs + 1 + ncorner : 0) +
-              sizeof(double) * (((dend ? 3 : 0) + 43) * nvs + 2 * n3);
-  ElStatus st = el_anderson_init(&ds->aa, EL_DETAIL_ANDERSON_DEPTH, n3, err);
-  if (st != EL_OK) {
-    return st;
-  }
-  ds->bytes += ds->aa.bytes;
+              sizeof(double) * (((dend ? 3 : 0) + 44) * nvs + 2 * n3);
   if ((dend && (!ds->tris || !ds->corner_start || !ds->corners || !ds->prev)) || !ds->rot ||
       !ds->corr || !ds->warm || !ds->rot_plain || !ds->rot_cand || !ds->per_vertex || !ds->cur ||
       !ds->cand || !ds->merit_trace) {
@@ -125,6 +141,47 @@ static ElStatus alloc_common(
   }
   for (size_t v = 0; v < nvs; v++) {
     memcpy(ds->rot + 9 * v, I3, sizeof(I3));
+  }
+  return EL_OK;
+}
+
+/* Whether the deform iterates by quasi-Newton: where the local step minimizes the merit for
+ * the positions (ARAP, and SR-ARAP without smoothing), so that its gradient is M x - rhs. */
+static int uses_quasi_newton(const ElDetailState *ds)
+{
+  return ds->mode != EL_DETAIL_DEND && ds->arap.smoothing == 0.0;
+}
+
+/* The quasi-Newton history and two gradients, or the Anderson history. */
+static ElStatus alloc_acceleration(ElDetailState *ds,
+                                   const ElPartition *part,
+                                   int soft,
+                                   ElError *err)
+{
+  const size_t n = (size_t)(soft ? part->num_active : part->num_free);
+  const size_t n3 = 3 * (n > 0 ? n : 1);
+  ElStatus st = EL_OK;
+  if (uses_quasi_newton(ds)) {
+    st = el_lbfgs_init(&ds->qn, EL_DETAIL_QN_DEPTH, n3, err);
+    if (st != EL_OK) {
+      return st;
+    }
+    ds->bytes += ds->qn.bytes + 2 * sizeof(double) * n3;
+    ds->grad = malloc(sizeof(double) * n3);
+    ds->grad_prev = malloc(sizeof(double) * n3);
+    if (!ds->grad || !ds->grad_prev) {
+      return el_error_set(err,
+                          EL_ERR_NO_MEMORY,
+                          "out of memory allocating the detail-mode data (%zu bytes)",
+                          ds->bytes);
+    }
+  }
+  else {
+    st = el_anderson_init(&ds->aa, EL_DETAIL_ANDERSON_DEPTH, n3, err);
+    if (st != EL_OK) {
+      return st;
+    }
+    ds->bytes += ds->aa.bytes;
   }
   return EL_OK;
 }
@@ -237,6 +294,10 @@ ElStatus el_detail_setup(ElDetailState *ds,
     }
     K = A;
   }
+  st = alloc_acceleration(ds, part, params->constraint == EL_CONSTRAINT_SOFT, err);
+  if (st != EL_OK) {
+    goto fail;
+  }
   ds->stop_distance = params->detail_tolerance * active_bbox_diagonal(part, rest);
   el_parallel_start(); /* so that the first deform allocates nothing */
   ds->have_warm = 0;
@@ -260,13 +321,20 @@ fail:
 
 /* The merit of the iterate x (unknowns' displacements; X its positions): the local step's
  * energy (ARAP: sum w |e' - R e|^2 / 4, the global step's objective; DEND: the same with Q)
- * plus the soft penalty 1/2 sum p_i |x_i - d_c|^2. The rotations go to out_rot. */
-static double local_step(ElBind *b, const double *x, const double *X, double *out_rot)
+ * plus the soft penalty 1/2 sum p_i |x_i - d_c|^2. The rotations go to out_rot; ARAP,
+ * SR-ARAP: *r_slack = the merit's rounding error (el_arap_fit_rotations), DEND: 0. */
+static double local_step(
+    ElBind *b, const double *x, const double *X, double *out_rot, double *r_slack)
 {
   ElDetailState *ds = &b->detail;
+  double scale = 0.0;
   const double e = ds->mode == EL_DETAIL_DEND ?
                        el_dend_rotations(ds, &b->threads, b->rest, X, out_rot) :
-                       el_arap_fit_rotations(ds, &b->threads, b->rest, X, ds->rot, out_rot);
+                       el_arap_fit_rotations(
+                           ds, &b->threads, b->rest, X, ds->rot, out_rot, &scale);
+  if (r_slack != NULL) {
+    *r_slack = 0.25 * EL_DETAIL_ROUNDING * DBL_EPSILON * scale;
+  }
   double merit = 0.25 * e;
   if (b->sys.soft) {
     const size_t n = (size_t)b->sys.n, nc = (size_t)b->part.num_con;
@@ -334,8 +402,200 @@ static ElStatus linear_start(ElBind *b, ElIterativeResult *res, double *X, ElErr
     return st;
   }
   el_scatter_solution(b, L->sol, X);
-  local_step(b, L->sol, X, ds->rot_plain);
+  local_step(b, L->sol, X, ds->rot_plain, NULL);
   swap_ptr(&ds->rot, &ds->rot_plain);
+  return EL_OK;
+}
+
+static double dot(const double *a, const double *b, size_t l)
+{
+  double s = 0.0;
+  for (size_t i = 0; i < l; i++) {
+    s += a[i] * b[i];
+  }
+  return s;
+}
+
+typedef struct GradientRange {
+  const ElBind *b;
+  const double *x;
+  double *g;
+} GradientRange;
+
+/* M is symmetric, so row j of M x is column j's entries against x: a gather, independent
+ * per unknown, in parallel with a fixed split. */
+static void gradient_range(void *ctx, long lo, long hi)
+{
+  const GradientRange *cx = ctx;
+  const cholmod_sparse *M = cx->b->sys.M;
+  const SuiteSparse_long *Mp = M->p, *Mi = M->i;
+  const double *Mx = M->x;
+  const size_t n = (size_t)cx->b->sys.n;
+  const double *x = cx->x, *rhs = cx->b->rhs;
+  double *g = cx->g;
+  for (long j = lo; j < hi; j++) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0;
+    for (SuiteSparse_long p = Mp[j]; p < Mp[j + 1]; p++) {
+      const size_t i = (size_t)Mi[p];
+      s0 += Mx[p] * x[i];
+      s1 += Mx[p] * x[n + i];
+      s2 += Mx[p] * x[2 * n + i];
+    }
+    g[j] = s0 - rhs[j];
+    g[n + (size_t)j] = s1 - rhs[n + (size_t)j];
+    g[2 * n + (size_t)j] = s2 - rhs[2 * n + (size_t)j];
+  }
+}
+
+/* g = M x - rhs: the merit's gradient at x, with rhs (b->rhs) from the rotations fitted at
+ * x (the rotations' own derivative drops out, since they minimize E for this x). */
+static void merit_gradient(const ElBind *b, const double *x, double *g)
+{
+  GradientRange cx = {b, x, g};
+  el_parallel_range(&b->threads, (long)b->sys.n, gradient_range, &cx);
+}
+
+/* ARAP's iteration after the first solve: L-BFGS on the merit f(x) = min_R E(x, R) / 4
+ * (+ soft penalty), whose gradient is M x - rhs(R(x)): the plain alternation is the step
+ * x - M^-1 grad, so with H_0 = M^-1 (the factor of the bind) the first quasi-Newton step is
+ * the plain one. Each iteration: one solve for the direction, one rotation fit at the trial
+ * point, which is kept if it satisfies Armijo's condition; otherwise the history is dropped
+ * and the plain step taken (it never raises the merit). */
+static ElStatus quasi_newton(
+    ElBind *b, ElIterativeResult *res, int *r_count, double merit, double slack, ElError *err)
+{
+  ElDetailState *ds = &b->detail;
+  const size_t n = (size_t)b->sys.n, n3 = 3 * n;
+  double *X = b->out;
+  int count = *r_count;
+  el_lbfgs_reset(&ds->qn);
+  build_rhs(b);
+  merit_gradient(b, ds->cur, ds->grad);
+  while (count < ds->max_outer) {
+    memcpy(b->rhs, ds->grad, sizeof(double) * n3);
+    el_lbfgs_first_loop(&ds->qn, b->rhs);
+    ElStatus st = el_bind_solve(b, b->rhs, b->sol, res, err);
+    if (st != EL_OK) {
+      return st;
+    }
+    count++;
+    el_lbfgs_second_loop(&ds->qn, b->sol);
+    const double slope = -dot(ds->grad, b->sol, n3);
+    double merit_t = INFINITY, slack_t = 0.0;
+    if (slope < 0.0 || ds->qn.count == 0) {
+      for (size_t i = 0; i < n3; i++) {
+        ds->cand[i] = ds->cur[i] - b->sol[i];
+      }
+      el_scatter_solution(b, ds->cand, X);
+      merit_t = local_step(b, ds->cand, X, ds->rot_cand, &slack_t);
+    }
+    /* Armijo's condition, up to the merits' rounding (near a rigid motion the merit is the
+     * rounding-level difference of much larger sums) */
+    if (ds->qn.count > 0 &&
+        !(merit_t <= merit + EL_DETAIL_ARMIJO * slope + fmax(slack, slack_t))) {
+      /* the plain step instead, with a fresh history: it never raises the merit */
+      el_lbfgs_reset(&ds->qn);
+      if (count >= ds->max_outer) {
+        break;
+      }
+      memcpy(b->rhs, ds->grad, sizeof(double) * n3);
+      st = el_bind_solve(b, b->rhs, b->sol, res, err);
+      if (st != EL_OK) {
+        return st;
+      }
+      count++;
+      for (size_t i = 0; i < n3; i++) {
+        ds->cand[i] = ds->cur[i] - b->sol[i];
+      }
+      el_scatter_solution(b, ds->cand, X);
+      merit_t = local_step(b, ds->cand, X, ds->rot_cand, &slack_t);
+    }
+    const double step = max_step(b, ds->cand, ds->cur);
+    if (!isfinite(step)) {
+      return el_error_set(err,
+                          EL_ERR_NONFINITE,
+                          "the detail-preserving iteration produced non-finite positions; "
+                          "lower the detail strength or use detail none");
+    }
+    swap_ptr(&ds->cur, &ds->cand);
+    swap_ptr(&ds->rot, &ds->rot_cand);
+    merit = merit_t;
+    slack = slack_t;
+    if (ds->merit_trace != NULL && count - 1 < ds->max_outer) {
+      ds->merit_trace[count - 1] = merit;
+    }
+    if (step <= ds->stop_distance || count >= ds->max_outer) {
+      break;
+    }
+    build_rhs(b);
+    swap_ptr(&ds->grad, &ds->grad_prev);
+    merit_gradient(b, ds->cur, ds->grad);
+    el_lbfgs_push(&ds->qn, ds->cur, ds->cand, ds->grad, ds->grad_prev);
+  }
+  *r_count = count;
+  return EL_OK;
+}
+
+/* DEND's and SR-ARAP's iteration after the first solve: the alternation, each iteration
+ * also forming the Anderson-accelerated candidate from the last iterates and keeping
+ * whichever of the plain step and the candidate has the lower merit (Peng et al.'s
+ * safeguard); a rejected candidate restarts the acceleration. (DEND's corner rotations and
+ * SR-ARAP's Jacobi sweep do not minimize the merit for the positions, so its gradient is not
+ * M x - rhs and the quasi-Newton iteration does not apply.) */
+static ElStatus accelerated_alternation(
+    ElBind *b, ElIterativeResult *res, int *r_count, double merit, ElError *err)
+{
+  ElDetailState *ds = &b->detail;
+  const size_t n = (size_t)b->sys.n;
+  double *X = b->out;
+  int count = *r_count;
+  el_anderson_reset(&ds->aa);
+  while (count < ds->max_outer) {
+    build_rhs(b);
+    const ElStatus st = el_bind_solve(b, b->rhs, b->sol, res, err);
+    if (st != EL_OK) {
+      return st;
+    }
+    count++;
+    const double *g = b->sol;
+    const double step = max_step(b, g, ds->cur);
+    if (!isfinite(step)) {
+      return el_error_set(err,
+                          EL_ERR_NONFINITE,
+                          "the detail-preserving iteration produced non-finite positions; "
+                          "lower the detail strength or use detail none");
+    }
+    if (step <= ds->stop_distance || count == ds->max_outer) {
+      memcpy(ds->cur, g, sizeof(double) * 3 * n);
+      break;
+    }
+    /* the accelerated candidate, kept if it lowers the merit below the current iterate's;
+     * otherwise the plain step g */
+    el_anderson_step(&ds->aa, ds->cur, g, ds->cand);
+    double merit_cand = INFINITY;
+    if (ds->aa.count > 0) {
+      el_scatter_solution(b, ds->cand, X);
+      merit_cand = local_step(b, ds->cand, X, ds->rot_cand, NULL);
+    }
+    if (merit_cand <= merit) {
+      swap_ptr(&ds->cur, &ds->cand);
+      swap_ptr(&ds->rot, &ds->rot_cand);
+      merit = merit_cand;
+    }
+    else {
+      memcpy(ds->cur, g, sizeof(double) * 3 * n);
+      el_scatter_solution(b, g, X);
+      merit = local_step(b, g, X, ds->rot_plain, NULL);
+      swap_ptr(&ds->rot, &ds->rot_plain);
+      if (ds->aa.count > 0) {
+        el_anderson_reset(&ds->aa);
+      }
+    }
+    if (ds->merit_trace != NULL && count - 1 < ds->max_outer) {
+      ds->merit_trace[count - 1] = merit;
+    }
+  }
+  *r_count = count;
   return EL_OK;
 }
 
@@ -388,59 +648,20 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
    * back after this one solve */
   const int done = warm && max_step(b, b->sol, ds->cur) <= ds->stop_distance;
   memcpy(ds->cur, b->sol, sizeof(double) * 3 * n);
-  el_anderson_reset(&ds->aa);
-  double merit = INFINITY;
+  double merit = INFINITY, slack = 0.0;
   if (count < ds->max_outer && !done) {
     el_scatter_solution(b, ds->cur, X);
-    merit = local_step(b, ds->cur, X, ds->rot_plain);
+    merit = local_step(b, ds->cur, X, ds->rot_plain, &slack);
     swap_ptr(&ds->rot, &ds->rot_plain);
     if (ds->merit_trace != NULL) {
       ds->merit_trace[0] = merit;
     }
   }
-  while (count < ds->max_outer && !done) {
-    build_rhs(b);
-    st = el_bind_solve(b, b->rhs, b->sol, res, err);
+  if (count < ds->max_outer && !done) {
+    st = uses_quasi_newton(ds) ? quasi_newton(b, res, &count, merit, slack, err) :
+                                 accelerated_alternation(b, res, &count, merit, err);
     if (st != EL_OK) {
       return st;
-    }
-    count++;
-    const double *g = b->sol;
-    const double step = max_step(b, g, ds->cur);
-    if (!isfinite(step)) {
-      return el_error_set(err,
-                          EL_ERR_NONFINITE,
-                          "the detail-preserving iteration produced non-finite positions; "
-                          "lower the detail strength or use detail none");
-    }
-    if (step <= ds->stop_distance || count == ds->max_outer) {
-      memcpy(ds->cur, g, sizeof(double) * 3 * n);
-      break;
-    }
-    /* the accelerated candidate, kept if it lowers the merit below the current iterate's
-     * (Peng et al.'s safeguard); otherwise the plain step g, which for ARAP never raises it */
-    el_anderson_step(&ds->aa, ds->cur, g, ds->cand);
-    double merit_cand = INFINITY;
-    if (ds->aa.count > 0) {
-      el_scatter_solution(b, ds->cand, X);
-      merit_cand = local_step(b, ds->cand, X, ds->rot_cand);
-    }
-    if (merit_cand <= merit) {
-      swap_ptr(&ds->cur, &ds->cand);
-      swap_ptr(&ds->rot, &ds->rot_cand);
-      merit = merit_cand;
-    }
-    else {
-      memcpy(ds->cur, g, sizeof(double) * 3 * n);
-      el_scatter_solution(b, g, X);
-      merit = local_step(b, g, X, ds->rot_plain);
-      swap_ptr(&ds->rot, &ds->rot_plain);
-      if (ds->aa.count > 0) {
-        el_anderson_reset(&ds->aa);
-      }
-    }
-    if (ds->merit_trace != NULL && count - 1 < ds->max_outer) {
-      ds->merit_trace[count - 1] = merit;
     }
   }
   el_scatter_solution(b, ds->cur, X);

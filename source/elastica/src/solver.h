@@ -335,6 +335,32 @@ void el_anderson_reset(ElAnderson *aa);
 /* x_out = the accelerated next iterate from x and g = G(x) (x_out may not alias x or g). */
 void el_anderson_step(ElAnderson *aa, const double *x, const double *g, double *x_out);
 
+/* lbfgs.c: the limited-memory BFGS product with a factored initial inverse Hessian. */
+typedef struct ElLbfgs {
+  int depth; /* m, the number of kept pairs */
+  size_t len;
+  int count, head; /* kept pairs, next ring slot */
+  double *s, *y;   /* depth * len: position and gradient differences */
+  double *rho;     /* depth: 1 / (y . s) */
+  double *alpha;   /* depth: the first loop's coefficients, read by the second */
+  size_t bytes;
+} ElLbfgs;
+
+ElStatus el_lbfgs_init(ElLbfgs *lb, int depth, size_t len, ElError *err);
+void el_lbfgs_free(ElLbfgs *lb);
+void el_lbfgs_reset(ElLbfgs *lb);
+/* Keeps the pair (x_new - x_old, g_new - g_old) if it satisfies the curvature condition
+ * y . s > 0 (returns 1), else keeps nothing (returns 0). */
+int el_lbfgs_push(ElLbfgs *lb,
+                  const double *x_new,
+                  const double *x_old,
+                  const double *g_new,
+                  const double *g_old);
+/* H g = second_loop(H_0 first_loop(g)): q = g is overwritten by the first loop; the caller
+ * applies H_0 to it, and the second loop turns that, in place, into H g. */
+void el_lbfgs_first_loop(ElLbfgs *lb, double *q);
+void el_lbfgs_second_loop(const ElLbfgs *lb, double *r);
+
 typedef struct ElDetailState {
   ElDetail mode;
   int num_verts;
@@ -346,16 +372,20 @@ typedef struct ElDetailState {
   double *rot;          /* 9 * num_verts per-vertex rotations, row-major (the local step's) */
   double *rot_plain;    /* 9 * num_verts: the rotations of the plain step's iterate */
   double *rot_cand;     /* 9 * num_verts: the rotations of the accelerated candidate */
-  double *per_vertex;   /* num_verts scratch: per-vertex energies, summed serially */
+  double *per_vertex;   /* 2 * num_verts scratch: per-vertex energies and their scales, each
+                         * summed serially */
   double *cur;          /* n x 3 the accepted iterate (displacements of the unknowns) */
   double *cand;         /* n x 3 the accelerated candidate */
   /* detail_iterations: the merit of the accepted iterate after each solve but the last (for
    * tests and diagnostics; ARAP's never increases) */
   double *merit_trace;
   ElAnderson aa;
-  double *corr; /* 3 * num_verts, column-major: correction of the right-hand side */
-  double *prev; /* DEND: 3 * num_verts scratch of its bind; NULL for ARAP */
-  double *warm; /* 3 * num_verts result of the previous deform (interleaved) */
+  ElLbfgs qn;        /* ARAP: the quasi-Newton iteration's history */
+  double *grad;      /* ARAP: n x 3 gradient of the merit at ds->cur */
+  double *grad_prev; /* ARAP: n x 3 gradient at the previous iterate */
+  double *corr;      /* 3 * num_verts, column-major: correction of the right-hand side */
+  double *prev;      /* DEND: 3 * num_verts scratch of its bind; NULL for ARAP */
+  double *warm;      /* 3 * num_verts result of the previous deform (interleaved) */
   int have_warm;
   ElDend dend;
   ElArap arap;
@@ -414,13 +444,16 @@ void el_arap_free(ElArap *ar, cholmod_common *cc);
  * positions X (SR-ARAP: plus the smoothing towards the neighbours' prev_rot, a Jacobi sweep),
  * each found from its own prev_rot (el_best_rotation_near).
  * Returns the energy sum_i sum_j w_ij |e'_ij - R_i e_ij|^2 (+ SR-ARAP's smoothing term with
- * the neighbours' prev_rot) of X with out_rot. */
+ * the neighbours' prev_rot) of X with out_rot, and in *r_scale the sum of the squares it is
+ * the difference of (sum w (|e'|^2 + |e|^2) + ...): its rounding error is a few units in the
+ * last place of *r_scale, which is far above the energy itself near a rigid motion. */
 double el_arap_fit_rotations(const ElDetailState *ds,
                              const ElThreads *threads,
                              const double *rest,
                              const double *X,
                              const double *prev_rot,
-                             double *out_rot);
+                             double *out_rot,
+                             double *r_scale);
 /* corr_i = scale sum_j (w_ij / 2) (R_i + R_j - 2 I) (x_i - x_j) for every vertex,
  * column-major, R = ds->rot: the global step's right-hand side b(R) minus b(I) = W X. */
 void el_arap_correction(ElDetailState *ds,
