@@ -326,7 +326,7 @@ static void test_internal(void)
       p.laplacian = (ElLaplacian)lap;
       p.energy = (ElEnergy)en;
       cholmod_sparse *L = NULL;
-      cholmod_sparse *A = el_build_energy(&o.topo, m.co, &p, &L, &o.cc, &err);
+      cholmod_sparse *A = el_build_energy(&o.topo, m.co, &p, NULL, &L, &o.cc, &err);
       TM_CHECK(A != NULL && L != NULL, "el_build_energy: %s", err.message);
       TM_CHECK(A->stype == 0 && A->sorted && A->packed && A->xtype == CHOLMOD_REAL, "layout");
       const int sym = el_sparse_is_symmetric(A, &o.cc);
@@ -358,7 +358,7 @@ static void test_no_stored_zeros(void)
   for (int en = 0; en < EL_ENERGY_COUNT; en++) {
     p.energy = (ElEnergy)en;
     cholmod_sparse *L = NULL;
-    cholmod_sparse *A = el_build_energy(&o.topo, m.co, &p, &L, &o.cc, &err);
+    cholmod_sparse *A = el_build_energy(&o.topo, m.co, &p, NULL, &L, &o.cc, &err);
     TM_CHECK(A != NULL && L != NULL, "el_build_energy: %s", err.message);
     const SuiteSparse_long *Ap = A->p, *Lp = L->p;
     const double *Ax = A->x, *Lx = L->x;

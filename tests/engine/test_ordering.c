@@ -51,7 +51,7 @@ static void system_build(System *s, int nx, int ny)
   ElError e;
   TM_STATUS(el_topology_build(&in, &s->topo, &e), EL_OK);
   TM_STATUS(el_partition_build(&s->topo, s->m.roles, NULL, 0, &s->part, &e), EL_OK);
-  cholmod_sparse *A = el_build_energy(&s->topo, s->m.co, &p, NULL, &s->cc, &e);
+  cholmod_sparse *A = el_build_energy(&s->topo, s->m.co, &p, NULL, NULL, &s->cc, &e);
   TM_CHECK(A != NULL, "energy: %s", e.message);
   TM_STATUS(el_system_build_hard(A, &s->part, &s->sys, &s->cc, &e), EL_OK);
   cholmod_l_free_sparse(&A, &s->cc);

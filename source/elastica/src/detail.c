@@ -203,8 +203,8 @@ static double active_bbox_diagonal(const ElPartition *part, const double *rest)
               (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
 
-/* The energy operator of params and, if r_L, its Laplacian (caller frees both); progress
- * (stage OPERATORS) between the two. */
+/* The energy operator of params and, if r_L, its Laplacian (caller frees both), with
+ * progress (el_build_energy). */
 static ElStatus detail_energy(const ElTopology *topo,
                               const double *rest,
                               const ElParams *params,
@@ -214,29 +214,11 @@ static ElStatus detail_energy(const ElTopology *topo,
                               cholmod_common *cc,
                               ElError *err)
 {
-  *r_A = NULL;
-  cholmod_sparse *L = el_energy_laplacian(topo, rest, params, cc, err);
-  if (L == NULL) {
-    return err && err->status != EL_OK ?
-               err->status :
-               el_error_set(err, EL_ERR_FACTORIZATION, "building the Laplacian failed");
-  }
-  if (el_progress(progress, EL_STAGE_OPERATORS, 0.25)) {
-    cholmod_l_free_sparse(&L, cc);
-    return el_progress_cancelled(err, EL_STAGE_OPERATORS);
-  }
-  *r_A = el_energy_from_laplacian(topo, rest, params, L, cc, err);
+  *r_A = el_build_energy(topo, rest, params, progress, r_L, cc, err);
   if (*r_A == NULL) {
-    cholmod_l_free_sparse(&L, cc);
     return err && err->status != EL_OK ?
                err->status :
                el_error_set(err, EL_ERR_FACTORIZATION, "building the energy operator failed");
-  }
-  if (r_L != NULL) {
-    *r_L = L;
-  }
-  else {
-    cholmod_l_free_sparse(&L, cc);
   }
   return EL_OK;
 }

@@ -13,7 +13,7 @@
  * the bits of cholmod_l_ssmult, sorted without its two transposes), sums cholmod_l_add, row
  * scaling cholmod_l_scale.
  */
-#include "internal.h"
+#include "solver.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -166,12 +166,18 @@ cholmod_sparse *el_energy_from_laplacian(const ElTopology *topo,
 cholmod_sparse *el_build_energy(const ElTopology *topo,
                                 const double *co,
                                 const ElParams *params,
+                                ElProgress *progress,
                                 cholmod_sparse **r_L,
                                 cholmod_common *cc,
                                 ElError *err)
 {
   cholmod_sparse *L = el_energy_laplacian(topo, co, params, cc, err);
   if (L == NULL) {
+    return NULL;
+  }
+  if (el_progress(progress, EL_STAGE_OPERATORS, 0.25)) {
+    cholmod_l_free_sparse(&L, cc);
+    el_progress_cancelled(err, EL_STAGE_OPERATORS);
     return NULL;
   }
   cholmod_sparse *A = el_energy_from_laplacian(topo, co, params, L, cc, err);

@@ -114,12 +114,15 @@ ElStatus el_build_curvature(const ElTopology *topo,
                             double *r_area,
                             ElError *err);
 /* energy.c: A from L (see elastica.h). Also returns the Laplacian it used if r_L != NULL
- * (caller frees). Its two steps, for a caller that reports progress between them:
- * el_energy_laplacian (the Laplacian of params, exact zeros dropped) and
- * el_energy_from_laplacian (A from that L; L is not freed). */
+ * (caller frees). Its two steps: el_energy_laplacian (the Laplacian of params, exact zeros
+ * dropped) and el_energy_from_laplacian (A from that L; L is not freed); between them it
+ * reports progress (stage OPERATORS) to progress (a struct ElProgress of solver.h; NULL:
+ * none), and if that cancels returns NULL with EL_ERR_CANCELLED. */
+struct ElProgress;
 cholmod_sparse *el_build_energy(const ElTopology *topo,
                                 const double *co,
                                 const ElParams *params,
+                                struct ElProgress *progress,
                                 cholmod_sparse **r_L,
                                 cholmod_common *cc,
                                 ElError *err);

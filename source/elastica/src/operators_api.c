@@ -122,7 +122,7 @@ ElStatus el_energy_operator(const ElMeshInput *mesh,
   }
   ElError local;
   ElError *e = err != NULL ? err : &local; /* builders report the status through err */
-  cholmod_sparse *A = el_build_energy(&topo, mesh->rest_co, params, NULL, cc, e);
+  cholmod_sparse *A = el_build_energy(&topo, mesh->rest_co, params, NULL, NULL, cc, e);
   el_topology_free(&topo);
   if (A == NULL) {
     free_common(cc);

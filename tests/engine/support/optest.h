@@ -5,7 +5,7 @@
  *
  *   ToOperators o;
  *   to_setup(&o, &mesh);          topology built (must succeed), CHOLMOD started
- *   ... el_build_energy(&o.topo, mesh.co, &params, NULL, &o.cc, &err) ...
+ *   ... el_build_energy(&o.topo, mesh.co, &params, NULL, NULL, &o.cc, &err) ...
  *   to_teardown(&o);              CHOLMOD finished, checked to hold nothing (every object
  *                                 the test made was freed), topology freed
  */
