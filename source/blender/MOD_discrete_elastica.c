@@ -41,6 +41,8 @@
 
 #include "MEM_guardedalloc.h"
 
+#include "PIL_time.h"
+
 #include "BLT_translation.h"
 
 #include "DNA_defaults.h"
@@ -235,6 +237,9 @@ typedef struct DiscreteElasticaRuntime {
   int key_mesh_totedge;
   int key_mesh_totloop;
   int key_mesh_totpoly;
+  /** Wall time of the last successful evaluation (#MOD_discrete_elastica_last_evaluation_seconds).
+   */
+  double eval_seconds;
   /** Per-frame buffers, allocated once for `verts_num` and `handles_num`. */
   unsigned char *roles;
   double *weights;
@@ -1194,6 +1199,13 @@ static void unbound_report(DiscreteElasticaModifierData *demd, Object *ob, const
   }
 }
 
+double MOD_discrete_elastica_last_evaluation_seconds(const ModifierData *md_eval)
+{
+  const DiscreteElasticaRuntime *rt = md_eval ? (const DiscreteElasticaRuntime *)md_eval->runtime :
+                                                NULL;
+  return (rt != NULL && rt->kind == RUNTIME_EVAL) ? rt->eval_seconds : 0.0;
+}
+
 int MOD_discrete_elastica_input_verts_num(const ModifierData *md_eval)
 {
   const DiscreteElasticaRuntime *rt = md_eval ? (const DiscreteElasticaRuntime *)md_eval->runtime :
@@ -1404,6 +1416,7 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
 {
   ModifierData *md = &demd->modifier;
   Object *ob = ctx->object;
+  const double start = PIL_check_seconds_timer();
   /* Whether this copy of the modifier has been evaluated successfully (copyData resets it). */
   const bool evaluated_before = demd->eval_path != MOD_DELASTICA_EVAL_NONE;
 
@@ -1470,6 +1483,7 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
               ctx,
               info.path == EL_PATH_FAST ? MOD_DELASTICA_EVAL_FAST : MOD_DELASTICA_EVAL_GENERAL,
               bind_is_factorized(rt->bind));
+  rt->eval_seconds = PIL_check_seconds_timer() - start;
   if (!info.converged) {
     BKE_modifier_set_warning(ob,
                              md,
@@ -1499,6 +1513,11 @@ static void freeRuntimeData(void *UNUSED(runtime_data_v))
 int MOD_discrete_elastica_input_verts_num(const ModifierData *UNUSED(md_eval))
 {
   return -1;
+}
+
+double MOD_discrete_elastica_last_evaluation_seconds(const ModifierData *UNUSED(md_eval))
+{
+  return 0.0;
 }
 
 static void bind_job_slot_clear(ModifierData *UNUSED(md))

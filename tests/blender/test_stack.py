@@ -38,6 +38,8 @@ def check_matches_cli(what, got, ob, fixed, handle, matrix, path):
     check(md.last_evaluation_path == path, "%s: %s path, expected %s"
           % (what, md.last_evaluation_path, path))
     check(path == "FAST" or md.is_factorized, "%s: the general path without a factor" % what)
+    check(0.0 < md.last_evaluation_time < 60.0,
+          "%s: last evaluation time %r s" % (what, md.last_evaluation_time))
 
 
 def test_quads_and_ngons_match_engine():
