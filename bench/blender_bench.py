@@ -3,37 +3,50 @@
 Run by bench/blender_bench.sh inside the patched Blender (--background --factory-startup):
 
     blender --background --factory-startup --python bench/blender_bench.py -- \
-        [--sizes 3762,9602,101714] [--frames 12] [--out FILE.md]
+        [--sizes 3762,25378,101714,399024,999192] [--frames 12] [--out FILE.md] \
+        [--laplacian-max-verts N] [--detail]
 
-For each bar (the CLI's `elastica generate bar --verts N`, a 1 x 1 x 8.9 box surface grid,
-fixed z < 0.15, handle z > 8.65, as in bench/README.md) and for each modifier, a fresh scene
-holds one object with the stack [Hook (Handle group, driven by an empty) -> modifier]. The
-empty is keyframed from rest to a 90 degree rotation about x (a bend), so every frame moves
-the handle. Both modifiers read the handle from their input (the Hook's output):
+For each bar (the CLI's `elastica generate bar --verts N`: the same 1 x 1 x 8.9 box surface
+grid, refined, fixed z < 0.15, handle z > 8.65, as in bench/README.md) a fresh scene holds one
+object with the stack [Hook (Handle group, driven by an empty) -> modifier]. The empty is
+keyframed from rest to a 90 degree rotation about x (a bend), so every frame moves the handle.
 
-- Discrete Elastica: bending energy, cotan Laplacian, hard constraints, direct solver
-  (the defaults), Fixed and Handle groups;
-- Laplacian Deform: its anchors group = Fixed + Handle, Repeat 1 (its default).
+- Discrete Elastica (bending energy, cotan Laplacian, hard constraints, direct solver: the
+  defaults), bound once, then timed on both of its paths with the same motion:
+  *general*: the Hook moves the handle (the handle has no object): a solve per frame;
+  *fast*: the Hook at strength 0 (it moves nothing), the handle's object is the empty: the
+  basis combination, no solve.
+- Laplacian Deform: its anchors group = Fixed + Handle, Repeat 1 (its default), the Hook on.
 
 Measured, in one run, for each: *bind* = the bind operator plus the first evaluation (Laplacian
 Deform builds and factors its system on the first evaluation after Bind; Discrete Elastica
-factors in the operator), and the median wall time of `scene.frame_set(f)` over the frames,
-minus the same median with the modifier disabled (the Hook and depsgraph cost). Ratios are
-taken between the two modifiers of the same run. The two methods are not the same
-mathematics (Laplacian Deform: a least-squares membrane with rotated Laplacian coordinates;
-Discrete Elastica: the bending energy, exact at the constraints): this compares what an
-artist pays per frame and per bind. Sanity checks (they fail the run): no NaN, both move the
-free vertices (the last column: the largest displacement from the modifier's input at the last
-frame), and the handle and fixed vertices of Discrete Elastica's output equal its input
-exactly.
+factors in the operator) and the process's peak resident memory during it (VmHWM, reset
+before the bind; and its growth over the resident memory before); the median wall time of
+`scene.frame_set(f)` over the frames, minus the same median with the modifier disabled (the
+Hook left on, at strength 0 for the fast path: the depsgraph's and a deform stack's own
+cost), the *net* time per frame (the fast path's two medians over 4 passes: it is small next
+to that cost); and the modifier's own wall time per evaluation (its `last_evaluation_time`,
+median over the same frames), which the frame-time difference measures too, with the noise of
+Blender's own cost (tens to hundreds of ms at 400k-1M) in it. Also: a plain copy (numpy, so memcpy) of the
+bytes the fast path streams (its basis, the input and output positions), median of 21, its
+physical floor; and the engine's own deform of the same bar and motion with float positions
+(`elastica deform --float --frames 8`, its median), the general path's reference. Ratios are
+taken within the same run. The two modifiers are not the same mathematics (Laplacian Deform: a
+least-squares membrane with rotated Laplacian coordinates; Discrete Elastica: the bending
+energy, exact at the constraints): this compares what an artist pays per frame and per bind.
+Sanity checks (they fail the run): no NaN, every case moves the free vertices, the handle and
+fixed vertices of Discrete Elastica's general output equal its input exactly, each path is
+the one asked for, and the fast path's last frame equals the general path's to 1e-5 of the
+bounding-box diagonal.
 
-With --detail a third case runs Discrete Elastica in its ARAP mode with exactly 10 iterations
-per evaluation (detail_tolerance at its floor, so the stop never comes earlier), and the table
-gets the ratio of its net frame time to the linear one's, both on the general path (the Hook
-moves the handle): issue 7's "10 ARAP iterations take <= 10x one linear evaluation".
+With --detail a further case runs Discrete Elastica in its ARAP mode with exactly 10
+iterations per evaluation (detail_tolerance at its floor, so the stop never comes earlier), on
+the general path, and a second table gives the ratio of its net frame time to the linear
+general path's: issue 7's "10 ARAP iterations take <= 10x one linear evaluation".
 """
 import math
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -49,7 +62,8 @@ CLI = os.environ.get("ELASTICA_CLI", os.path.join(ROOT, "build", "elastica"))
 
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-    opts = {"sizes": [3762, 9602, 101714], "frames": 12, "out": None, "detail": False}
+    opts = {"sizes": [3762, 25378, 101714, 399024, 999192], "frames": 12, "out": None,
+            "detail": False, "laplacian_max_verts": 1 << 30}
     i = 0
     while i < len(argv):
         a = argv[i]
@@ -62,6 +76,9 @@ def parse_args():
         elif a == "--out":
             opts["out"] = argv[i + 1]
             i += 2
+        elif a == "--laplacian-max-verts":
+            opts["laplacian_max_verts"] = int(argv[i + 1])
+            i += 2
         elif a == "--detail":
             opts["detail"] = True
             i += 1
@@ -71,14 +88,19 @@ def parse_args():
 
 
 def read_obj(path):
+    """The vertices (n x 3) and triangles (m x 3, 0-based) of an OBJ of triangles."""
     verts, faces = [], []
     with open(path) as f:
         for line in f:
             if line.startswith("v "):
-                verts.append(tuple(float(x) for x in line.split()[1:4]))
+                verts.append(line.split()[1:4])
             elif line.startswith("f "):
-                faces.append(tuple(int(t.split("/")[0]) - 1 for t in line.split()[1:]))
-    return verts, faces
+                faces.append([t.split("/")[0] for t in line.split()[1:]])
+    v = np.array(verts, dtype=np.float64)
+    t = np.array(faces, dtype=np.int64) - 1
+    if t.ndim != 2 or t.shape[1] != 3:
+        raise SystemExit("blender_bench.py: expected triangles in %s" % path)
+    return v, t
 
 
 def make_bar(nverts, tmp):
@@ -86,21 +108,34 @@ def make_bar(nverts, tmp):
     if not os.path.exists(path):
         subprocess.run([CLI, "generate", "bar", "--verts", str(nverts), "--out", path],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return read_obj(path)
+    return path, read_obj(path)
 
 
-def build_scene(verts, faces, kind, frames):
+def make_mesh(verts, tris):
+    """A mesh of triangles, filled with foreach_set (from_pydata takes minutes at 1M)."""
+    me = bpy.data.meshes.new("Bar")
+    me.vertices.add(len(verts))
+    me.vertices.foreach_set("co", verts.astype(np.float32).ravel())
+    me.loops.add(3 * len(tris))
+    me.loops.foreach_set("vertex_index", tris.astype(np.int32).ravel())
+    me.polygons.add(len(tris))
+    me.polygons.foreach_set("loop_start", np.arange(0, 3 * len(tris), 3, dtype=np.int32))
+    me.polygons.foreach_set("loop_total", np.full(len(tris), 3, dtype=np.int32))
+    me.update(calc_edges=True)
+    me.validate()
+    return me
+
+
+def build_scene(verts, tris, kind, frames):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, frames
-    me = bpy.data.meshes.new("Bar")
-    me.from_pydata(verts, [], faces)
-    me.update()
+    me = make_mesh(verts, tris)
     ob = bpy.data.objects.new("Bar", me)
     scene.collection.objects.link(ob)
     bpy.context.view_layer.objects.active = ob
     ob.select_set(True)
-    z = np.array([v[2] for v in verts])
+    z = verts[:, 2]
     fixed = np.nonzero(z < 0.15)[0].tolist()
     handle = np.nonzero(z > 8.65)[0].tolist()
     ob.vertex_groups.new(name="Fixed").add(fixed, 1.0, "REPLACE")
@@ -131,7 +166,7 @@ def build_scene(verts, faces, kind, frames):
         md = ob.modifiers.new("Laplacian", "LAPLACIANDEFORM")
         md.vertex_group = "Anchors"
     scene.frame_set(1)
-    return ob, md, fixed, handle
+    return ob, md, hook, empty, fixed, handle
 
 
 def press_bind(ob, md, kind):
@@ -149,18 +184,47 @@ def eval_coords(ob):
     return a.reshape(-1, 3)
 
 
-def time_frames(scene, frames):
-    times = []
-    for f in list(range(2, frames + 1)) + [1]:
-        t0 = time.perf_counter()
-        scene.frame_set(f)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+def eval_path(ob, md):
+    return ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).modifiers[md.name] \
+        .last_evaluation_path
 
 
-def run_case(verts, faces, kind, frames):
-    ob, md, fixed, handle = build_scene(verts, faces, kind, frames)
+def time_frames(scene, frames, passes=1, own=None):
+    """The median time of frame_set over `passes` passes through the frames; with `own`
+    (object, Discrete Elastica modifier) also the median of the modifier's own time per
+    evaluation (its `last_evaluation_time`): (frame median, own median)."""
+    times, owns = [], []
+    for _ in range(passes):
+        for f in list(range(2, frames + 1)) + [1]:
+            t0 = time.perf_counter()
+            scene.frame_set(f)
+            times.append(time.perf_counter() - t0)
+            if own is not None:
+                ob, md = own
+                owns.append(ob.evaluated_get(bpy.context.evaluated_depsgraph_get())
+                            .modifiers[md.name].last_evaluation_time)
+    if own is None:
+        return statistics.median(times)
+    return statistics.median(times), statistics.median(owns)
+
+
+def rss_kib(field):
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    return 0
+
+
+def timed_bind(ob, md, kind):
+    """Bind plus the first evaluation: seconds, peak RSS during it and its growth (GiB)."""
     scene = bpy.context.scene
+    rss0 = rss_kib("VmRSS")
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")  # resets VmHWM to the current RSS
+    except OSError:
+        pass
     t0 = time.perf_counter()
     res = press_bind(ob, md, kind)
     scene.frame_set(1)
@@ -170,28 +234,114 @@ def run_case(verts, faces, kind, frames):
         raise SystemExit("%s: bind did not finish: %r" % (kind, res))
     if kind.startswith("elastica") and (not md.is_bound or md.error_message):
         raise SystemExit("elastica: bind failed: %r" % md.error_message)
-    frame_s = time_frames(scene, frames)
-    # Sanity at the last frame: finite, and (elastica) exact at the constraints.
-    scene.frame_set(frames)
-    out = eval_coords(ob)
-    md.show_viewport = False
-    scene.frame_set(frames)
-    inp = eval_coords(ob)
-    md.show_viewport = True
+    peak = rss_kib("VmHWM")
+    return bind_s, peak / 2**20, (peak - rss0) / 2**20
+
+
+def check_moved(kind, out, inp):
     if not np.all(np.isfinite(out)):
         raise SystemExit("%s: non-finite output" % kind)
     moved = float(np.abs(out - inp).max())
     if moved < 0.5:
         raise SystemExit("%s: the free vertices did not follow the handle (%.3g)" % (kind, moved))
-    if kind.startswith("elastica"):
-        con = fixed + handle
-        if not np.array_equal(out[con], inp[con]):
-            raise SystemExit("elastica: constrained vertices differ from the input")
+    return moved
+
+
+def modifier_off_frames(scene, md, frames, last, passes=1):
+    """The Hook-only frames: (median, the input at the last frame)."""
     md.show_viewport = False
-    base_s = time_frames(scene, frames)
+    base = time_frames(scene, frames, passes)
+    scene.frame_set(last)
+    inp = eval_coords(bpy.context.view_layer.objects.active)
     md.show_viewport = True
-    return {"bind": bind_s, "frame": frame_s, "base": base_s, "net": max(frame_s - base_s, 0.0),
-            "moved": moved}
+    return base, inp
+
+
+def run_elastica(verts, tris, frames, kind="elastica"):
+    ob, md, hook, empty, fixed, handle = build_scene(verts, tris, kind, frames)
+    scene = bpy.context.scene
+    r = {}
+    r["bind"], r["peak_gib"], r["grow_gib"] = timed_bind(ob, md, kind)
+    # General path: the Hook moves the handle.
+    r["frame"], r["own"] = time_frames(scene, frames, own=(ob, md))
+    scene.frame_set(frames)
+    general = eval_coords(ob)
+    path = eval_path(ob, md)
+    if path != "GENERAL":
+        raise SystemExit("%s: the Hook case took the %s path" % (kind, path))
+    r["base"], inp = modifier_off_frames(scene, md, frames, frames)
+    r["moved"] = check_moved(kind, general, inp)
+    con = fixed + handle
+    if not np.array_equal(general[con], inp[con]):
+        raise SystemExit("%s: constrained vertices differ from the input" % kind)
+    r["net"] = max(r["frame"] - r["base"], 0.0)
+    if kind != "elastica":
+        return r
+    # Fast path: the same motion by the handle's object. The Hook stays, at strength 0 (it
+    # moves nothing), so that both the timed stack and the one it is measured against deform
+    # (Blender's own cost of a deform stack: the coordinate array, the evaluated mesh's copy).
+    scene.frame_set(1)
+    md.handles[0].object = empty
+    hook.strength = 0.0
+    # The fast path is small next to the stack's own cost: 4 passes for its two medians.
+    r["fast_frame"], r["fast_own"] = time_frames(scene, frames, 4, own=(ob, md))
+    scene.frame_set(frames)
+    fast = eval_coords(ob)
+    path = eval_path(ob, md)
+    if path != "FAST":
+        raise SystemExit("elastica: the Handle Object case took the %s path" % path)
+    diag = float(np.linalg.norm(verts.max(axis=0) - verts.min(axis=0)))
+    r["fast_vs_general"] = float(np.abs(fast.astype(np.float64) - general).max()) / diag
+    if r["fast_vs_general"] > 1e-5:
+        raise SystemExit("elastica: fast and general paths differ by %.3g of the diagonal"
+                         % r["fast_vs_general"])
+    r["fast_base"], _ = modifier_off_frames(scene, md, frames, frames, 4)
+    r["fast_net"] = max(r["fast_frame"] - r["fast_base"], 0.0)
+    return r
+
+
+def run_laplacian(verts, tris, frames):
+    ob, md, hook, empty, fixed, handle = build_scene(verts, tris, "laplacian", frames)
+    scene = bpy.context.scene
+    r = {}
+    r["bind"], r["peak_gib"], r["grow_gib"] = timed_bind(ob, md, "laplacian")
+    r["frame"] = time_frames(scene, frames)
+    scene.frame_set(frames)
+    out = eval_coords(ob)
+    r["base"], inp = modifier_off_frames(scene, md, frames, frames)
+    r["moved"] = check_moved("laplacian", out, inp)
+    r["net"] = max(r["frame"] - r["base"], 0.0)
+    return r
+
+
+def memcpy_floor(nbytes, reps=21):
+    src = np.ones(max(nbytes // 8, 1), dtype=np.float64)
+    dst = np.empty_like(src)
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        np.copyto(dst, src)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def engine_deform(path):
+    """The engine's own general deform (float positions, as Blender's) of the same bar and a
+    90 degree bend of the handle: the CLI's median over 8 frames, in seconds."""
+    p = subprocess.run([CLI, "deform", "--in", path, "--fixed-slab", "z<0.15",
+                        "--handle-slab", "z>8.65", "--rotate", "90", "--axis", "x",
+                        "--frames", "8", "--float", "--out", path + ".out.obj"],
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        raise SystemExit("elastica deform failed: %s" % p.stderr[-500:])
+    m = re.search(r"median ([0-9.eE+-]+) s", p.stderr)
+    if not m:
+        raise SystemExit("elastica deform: no median in its report")
+    return float(m.group(1))
+
+
+def ratio(a, b):
+    return a / b if b > 0 else float("inf")
 
 
 def main():
@@ -199,31 +349,73 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in opts["sizes"]:
-            verts, faces = make_bar(n, tmp)
+            path, (verts, tris) = make_bar(n, tmp)
             r = {}
-            kinds = ("elastica", "laplacian") + (("elastica-arap",) if opts["detail"] else ())
+            kinds = ["elastica"]
+            if len(verts) <= opts["laplacian_max_verts"]:
+                kinds.append("laplacian")
+            if opts["detail"]:
+                kinds.append("elastica-arap")
             for kind in kinds:
                 print("blender_bench: %d vertices, %s" % (len(verts), kind), file=sys.stderr,
                       flush=True)
-                r[kind] = run_case(verts, faces, kind, opts["frames"])
+                r[kind] = (run_laplacian(verts, tris, opts["frames"]) if kind == "laplacian" else
+                           run_elastica(verts, tris, opts["frames"], kind))
+                print("blender_bench: %d vertices, %s: %r" % (len(verts), kind, r[kind]),
+                      file=sys.stderr, flush=True)
+            print("blender_bench: %d vertices, engine deform and memcpy" % len(verts),
+                  file=sys.stderr, flush=True)
+            r["engine"] = engine_deform(path)
+            print("blender_bench: %d vertices, engine deform %.6f s" % (len(verts), r["engine"]),
+                  file=sys.stderr, flush=True)
+            basis_bytes = 4 * (8 + 4 * len(verts))
+            r["copy_bytes"] = basis_bytes + 2 * 12 * len(verts)
+            r["memcpy"] = memcpy_floor(r["copy_bytes"])
             rows.append((len(verts), r))
+            print(format_rows(rows, opts), file=sys.stderr, flush=True)
+    text = format_rows(rows, opts)
+    print(text)
+    if opts["out"]:
+        with open(opts["out"], "w") as f:
+            f.write(text)
+
+
+def format_rows(rows, opts):
     lines = [
-        "Blender %s, `--background`; bar of N vertices, Hook -> modifier, %d frames; "
-        "times in seconds (frame: median of `frame_set`, net: minus the Hook-only median)."
-        % (bpy.app.version_string, opts["frames"]),
+        "Blender %s, `--background`; the bar of N vertices, %d frames; times in ms per frame "
+        "(own: the modifier's `last_evaluation_time`; net: the median of `frame_set` less the "
+        "same with the modifier off), bind in s, "
+        "memory in GiB (peak: the process's VmHWM during the bind; +: its growth over the "
+        "resident memory before)." % (bpy.app.version_string, opts["frames"]),
         "",
-        "| vertices | Elastica bind | Laplacian Deform bind | bind ratio (LD / E) "
-        "| Elastica frame (net) | Laplacian Deform frame (net) | frame ratio (LD / E, net) "
-        "| Hook-only frame | max move E / LD |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| vertices | E bind (s) | E bind peak / + (GiB) | LD bind (s) | LD bind peak / + (GiB) "
+        "| E fast: own (net) | memcpy | fast own / memcpy | E general: own (net) "
+        "| engine deform | general own / engine | LD net | LD / fast own | LD / general own "
+        "| fast vs general / diag |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for n, r in rows:
-        e, l = r["elastica"], r["laplacian"]
-        ratio = (l["net"] / e["net"]) if e["net"] > 0 else float("inf")
-        lines.append("| %d | %.4f | %.4f | %.2f | %.5f (%.5f) | %.5f (%.5f) | %.2f | %.5f "
-                     "| %.2f / %.2f |" % (
-                         n, e["bind"], l["bind"], l["bind"] / e["bind"], e["frame"], e["net"],
-                         l["frame"], l["net"], ratio, e["base"], e["moved"], l["moved"]))
+        e = r["elastica"]
+        l = r.get("laplacian")
+        ld = lambda key, fmt: (fmt % l[key]) if l else "-"
+        lines.append(
+            "| %d | %.2f | %.2f / %.2f | %s | %s | %.3f (%.3f) | %.3f | %.2f | %.2f (%.2f) "
+            "| %.2f | %.2f | %s | %s | %s | %.1e |" % (
+                n, e["bind"], e["peak_gib"], e["grow_gib"], ld("bind", "%.2f"),
+                ("%.2f / %.2f" % (l["peak_gib"], l["grow_gib"])) if l else "-",
+                1e3 * e["fast_own"], 1e3 * e["fast_net"], 1e3 * r["memcpy"],
+                ratio(e["fast_own"], r["memcpy"]),
+                1e3 * e["own"], 1e3 * e["net"], 1e3 * r["engine"], ratio(e["own"], r["engine"]),
+                ("%.1f" % (1e3 * l["net"])) if l else "-",
+                ("%.0f" % ratio(l["net"], e["fast_own"])) if l else "-",
+                ("%.2f" % ratio(l["net"], e["own"])) if l else "-",
+                e["fast_vs_general"]))
+    lines += ["", "Gross frame times (ms; modifier on / off): " + "; ".join(
+        "%d: fast %.3f / %.3f, general %.2f / %.2f%s" % (
+            n, 1e3 * r["elastica"]["fast_frame"], 1e3 * r["elastica"]["fast_base"],
+            1e3 * r["elastica"]["frame"], 1e3 * r["elastica"]["base"],
+            (", LD %.1f / %.1f" % (1e3 * r["laplacian"]["frame"], 1e3 * r["laplacian"]["base"]))
+            if "laplacian" in r else "") for n, r in rows) + "."]
     if opts["detail"]:
         lines += ["", "| vertices | ARAP bind | ARAP frame, 10 iterations (net) | linear frame (net) "
                   "| ARAP / linear (net) |", "|---:|---:|---:|---:|---:|"]
@@ -231,12 +423,8 @@ def main():
             a, e = r["elastica-arap"], r["elastica"]
             lines.append("| %d | %.4f | %.5f (%.5f) | %.5f (%.5f) | %.2f |" % (
                 n, a["bind"], a["frame"], a["net"], e["frame"], e["net"],
-                a["net"] / e["net"] if e["net"] > 0 else float("inf")))
-    text = "\n".join(lines) + "\n"
-    print(text)
-    if opts["out"]:
-        with open(opts["out"], "w") as f:
-            f.write(text)
+                ratio(a["net"], e["net"])))
+    return "\n".join(lines) + "\n"
 
 
 main()
