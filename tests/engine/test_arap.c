@@ -5,7 +5,7 @@
  *  1. a rigid motion: every constrained vertex moved by one rigid motion (rotation of 70
  *     degrees about a skew axis, plus a translation) returns that motion of the whole mesh
  *     to 1e-9 relative (hard and soft, ARAP and SR-ARAP), ARAP's quasi-Newton iteration within
- *     300 solves; el_measure's rigidity error of it is ~0 and its volume ratio 1;
+ *     120 solves; el_measure's rigidity error of it is ~0 and its volume ratio 1;
  *  2. targets at rest return the rest shape bitwise;
  *  3. the ARAP energy (plus the soft penalty) never increases from one iteration to the
  *     next (hard and soft, on a jittered bar bent and twisted by 90 degrees), and the
@@ -93,10 +93,11 @@ static void test_rigid_motion(void)
              err,
              info.detail_iterations);
       TM_CHECK(err <= 1e-9, "rigid motion not reproduced: %.3e x diag", err);
-      /* ARAP's quasi-Newton iteration (detail.c): the plain alternation, the Anderson
-       * accelerated one too, stop far short of 1e-9 within these 1500 solves */
-      TM_CHECK(info.detail_iterations <= 300,
-               "the quasi-Newton iteration took %d solves (at most 300)",
+      /* ARAP's quasi-Newton iteration (detail.c) gets there in 82-90 solves; the plain
+       * alternation stops far short of 1e-9 within these 1500, the Anderson-accelerated one
+       * took 104-118 and the quasi-Newton one without its step scale 133 */
+      TM_CHECK(info.detail_iterations <= 120,
+               "the quasi-Newton iteration took %d solves (at most 120)",
                info.detail_iterations);
     }
   }

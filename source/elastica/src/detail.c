@@ -15,13 +15,14 @@
  *   ARAP (and SR-ARAP without smoothing): the local step minimizes the energy for the
  *   positions, so the merit f(x) = min_R E(x, R) / 4 (+ the soft penalty) has the gradient
  *   M x - rhs(R(x)), and the alternation is the step x - M^-1 grad f. The iteration is
- *   L-BFGS on f with the bind's factor as H_0 = M^-1 (lbfgs.c; Liu, Bouaziz and Kavan 2017),
- *   so its first step is the plain one; a step is kept if it satisfies Armijo's condition up
- *   to the merit's rounding, otherwise the history is dropped and the plain step taken, which
- *   never raises the merit: the accepted iterates decrease monotonically (test_arap asserts
- *   it). Measured on the 104k armadillo turned 90 degrees (docs/method.md): the merit's
- *   excess over its minimum after 30, 60 and 100 solves is 0.55, 0.18 and 0.31 times that of
- *   the Anderson iteration ARAP used before (after 10 solves 1.08 times), with half its
+ *   L-BFGS on f with the bind's factor as H_0 = gamma M^-1 (lbfgs.c; Liu, Bouaziz and Kavan
+ *   2017), so its first step is the plain one; gamma follows the step length that the
+ *   merit's parabola along the last step asked for. A step is kept if it satisfies Armijo's
+ *   condition up to the merit's rounding, otherwise the history is dropped and the plain
+ *   step taken, which never raises the merit: the accepted iterates decrease monotonically
+ *   (test_arap asserts it). Measured on the 104k armadillo turned 90 degrees
+ *   (docs/method.md): the merit's excess over its minimum after 10, 30 and 60 solves is
+ *   0.81, 0.20 and 0.02 times that of the Anderson iteration ARAP used before, with half its
  *   history's memory.
  *   DEND and SR-ARAP: their rotations (DEND's corner fit, SR-ARAP's Jacobi sweep) do not
  *   minimize the merit, so each iteration also forms the Anderson-accelerated candidate from
@@ -67,6 +68,11 @@ static const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 /* The merit's rounding error in units of DBL_EPSILON times the sum of the squares it is the
  * difference of (a generous bound for the per-vertex sums and the serial total). */
 #define EL_DETAIL_ROUNDING 64.0
+/* The largest scale gamma of the quasi-Newton iteration's initial inverse Hessian gamma M^-1.
+ * The merit is a minimum of quadratics that all have the Hessian M, so its own Hessian is at
+ * most M and the plain step (gamma = 1) never too long; along the steps of a large turn it is
+ * much smaller (the steps' parabolas asked for 2-3.3 x on the 104k armadillo). */
+#define EL_DETAIL_QN_SCALE_MAX 4.0
 /* Armijo's sufficient-decrease constant of the quasi-Newton step (Nocedal and Wright). */
 #define EL_DETAIL_ARMIJO 1.0e-4
 
@@ -450,6 +456,7 @@ static ElStatus quasi_newton(
   const size_t n = (size_t)b->sys.n, n3 = 3 * n;
   double *X = b->out;
   int count = *r_count;
+  double gamma = 1.0; /* H_0 = gamma M^-1 */
   el_lbfgs_reset(&ds->qn);
   build_rhs(b);
   merit_gradient(b, ds->cur, ds->grad);
@@ -461,6 +468,11 @@ static ElStatus quasi_newton(
       return st;
     }
     count++;
+    if (ds->qn.count > 0) {
+      for (size_t i = 0; i < n3; i++) {
+        b->sol[i] *= gamma;
+      }
+    }
     el_lbfgs_second_loop(&ds->qn, b->sol);
     const double slope = -dot(ds->grad, b->sol, n3);
     double merit_t = INFINITY, slack_t = 0.0;
@@ -477,6 +489,7 @@ static ElStatus quasi_newton(
         !(merit_t <= merit + EL_DETAIL_ARMIJO * slope + fmax(slack, slack_t))) {
       /* the plain step instead, with a fresh history: it never raises the merit */
       el_lbfgs_reset(&ds->qn);
+      gamma = 1.0;
       if (count >= ds->max_outer) {
         break;
       }
@@ -498,6 +511,14 @@ static ElStatus quasi_newton(
                           EL_ERR_NONFINITE,
                           "the detail-preserving iteration produced non-finite positions; "
                           "lower the detail strength or use detail none");
+    }
+    /* the step length the merit's parabola along this step asks for: phi(t) = merit + slope t
+     * + c t^2 through phi(1) = merit_t; the next step is scaled by it (within a factor of 2 a
+     * step, and gamma within [1, EL_DETAIL_QN_SCALE_MAX]) */
+    if (ds->qn.count > 0) {
+      const double c = merit_t - merit - slope;
+      const double t_best = c > 0.0 ? -slope / (2.0 * c) : 2.0;
+      gamma = fmin(fmax(gamma * fmin(fmax(t_best, 0.5), 2.0), 1.0), EL_DETAIL_QN_SCALE_MAX);
     }
     swap_ptr(&ds->cur, &ds->cand);
     swap_ptr(&ds->rot, &ds->rot_cand);
