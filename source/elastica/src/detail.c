@@ -395,15 +395,6 @@ static ElStatus linear_start(ElBind *b, ElIterativeResult *res, double *X, ElErr
   return EL_OK;
 }
 
-static double dot(const double *a, const double *b, size_t l)
-{
-  double s = 0.0;
-  for (size_t i = 0; i < l; i++) {
-    s += a[i] * b[i];
-  }
-  return s;
-}
-
 typedef struct GradientRange {
   const ElBind *b;
   const double *x;
@@ -474,7 +465,7 @@ static ElStatus quasi_newton(
       }
     }
     el_lbfgs_second_loop(&ds->qn, b->sol);
-    const double slope = -dot(ds->grad, b->sol, n3);
+    const double slope = -el_dot(ds->grad, b->sol, n3);
     double merit_t = INFINITY, slack_t = 0.0;
     if (slope < 0.0 || ds->qn.count == 0) {
       for (size_t i = 0; i < n3; i++) {

@@ -22,6 +22,18 @@ ElStatus el_error_set(ElError *err, ElStatus status, const char *fmt, ...)
     ;
 void el_error_clear(ElError *err);
 
+/* ---- dense vectors ----------------------------------------------------------------- */
+/* a . b over n entries, summed serially in index order (so the engine's results do not depend
+ * on the number of threads). */
+static inline double el_dot(const double *a, const double *b, size_t n)
+{
+  double s = 0.0;
+  for (size_t i = 0; i < n; i++) {
+    s += a[i] * b[i];
+  }
+  return s;
+}
+
 /* ---- input validation (validate.c) -------------------------------------------------- */
 /* Checks counts, NULL pointers, index ranges, finite coordinates, roles, weights.
  * require_roles: also checks roles/weights arrays (bind), not for el_laplacian. */

@@ -114,18 +114,9 @@ ElStatus el_iterative_setup(ElIterative *it,
   return EL_OK;
 }
 
-static double dot(const double *a, const double *b, size_t n)
-{
-  double s = 0.0;
-  for (size_t i = 0; i < n; i++) {
-    s += a[i] * b[i];
-  }
-  return s;
-}
-
 static double norm2(const double *a, size_t n)
 {
-  return sqrt(dot(a, a, n));
+  return sqrt(el_dot(a, a, n));
 }
 
 /* r = b - A x, returns |r| */
@@ -175,7 +166,7 @@ static int gmres_solve(ElIterative *it, const double *b, double *x, double *r_re
       double *hj = H + j * (m + 1); /* column j of H, (m + 1) entries */
       for (size_t i = 0; i <= j; i++) {
         const double *vi = V + i * n;
-        const double h = dot(w, vi, n);
+        const double h = el_dot(w, vi, n);
         hj[i] = h;
         for (size_t k = 0; k < n; k++) {
           w[k] -= h * vi[k];

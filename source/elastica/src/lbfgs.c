@@ -60,15 +60,6 @@ void el_lbfgs_reset(ElLbfgs *lb)
   lb->head = 0;
 }
 
-static double dot(const double *a, const double *b, size_t l)
-{
-  double s = 0.0;
-  for (size_t i = 0; i < l; i++) {
-    s += a[i] * b[i];
-  }
-  return s;
-}
-
 /* Slot k of the ring, counted from the oldest kept pair (0) to the newest (count - 1). */
 static int slot(const ElLbfgs *lb, int k)
 {
@@ -113,7 +104,7 @@ void el_lbfgs_first_loop(ElLbfgs *lb, double *q)
   for (int k = lb->count - 1; k >= 0; k--) {
     const int i = slot(lb, k);
     const double *s = lb->s + (size_t)i * l, *y = lb->y + (size_t)i * l;
-    const double a = lb->rho[i] * dot(s, q, l);
+    const double a = lb->rho[i] * el_dot(s, q, l);
     lb->alpha[i] = a;
     for (size_t t = 0; t < l; t++) {
       q[t] -= a * y[t];
@@ -127,7 +118,7 @@ void el_lbfgs_second_loop(const ElLbfgs *lb, double *r)
   for (int k = 0; k < lb->count; k++) {
     const int i = slot(lb, k);
     const double *s = lb->s + (size_t)i * l, *y = lb->y + (size_t)i * l;
-    const double beta = lb->rho[i] * dot(y, r, l);
+    const double beta = lb->rho[i] * el_dot(y, r, l);
     const double c = lb->alpha[i] - beta;
     for (size_t t = 0; t < l; t++) {
       r[t] += c * s[t];
