@@ -475,9 +475,9 @@ static ElStatus quasi_newton(
       merit_t = local_step(b, ds->cand, X, ds->rot_cand, &slack_t);
     }
     /* Armijo's condition, up to the merits' rounding (near a rigid motion the merit is the
-     * rounding-level difference of much larger sums) */
-    if (ds->qn.count > 0 &&
-        !(merit_t <= merit + EL_DETAIL_ARMIJO * slope + fmax(slack, slack_t))) {
+     * rounding-level difference of much larger sums): twice the current merit's, not the
+     * trial's, whose own rounding grows with how far off it is and let a wild trial pass */
+    if (ds->qn.count > 0 && !(merit_t <= merit + EL_DETAIL_ARMIJO * slope + 2.0 * slack)) {
       /* the plain step instead, with a fresh history: it never raises the merit */
       el_lbfgs_reset(&ds->qn);
       gamma = 1.0;
