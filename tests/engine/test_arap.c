@@ -4,12 +4,13 @@
  *
  *  1. a rigid motion: every constrained vertex moved by one rigid motion (rotation of 70
  *     degrees about a skew axis, plus a translation) returns that motion of the whole mesh
- *     to 1e-9 relative (hard and soft, ARAP and SR-ARAP), ARAP's quasi-Newton iteration within
- *     120 solves; el_measure's rigidity error of it is ~0 and its volume ratio 1;
+ *     to 1e-9 relative (hard and soft), ARAP's quasi-Newton iteration within 120 solves;
+ *     el_measure's rigidity error of it is ~0 and its volume ratio 1;
  *  2. targets at rest return the rest shape bitwise;
  *  3. the ARAP energy (plus the soft penalty) never increases from one iteration to the
- *     next (hard and soft, on a jittered bar bent and twisted by 90 degrees), and the
- *     rotations stay proper;
+ *     next and is recorded after every solve (hard and soft, on a jittered bar bent and
+ *     twisted by 90 and by 180 degrees, where some quasi-Newton steps are rejected), the
+ *     rotations stay proper, and the same targets again return the same bits without a solve;
  *  4. on the twisted bar and on the bumped plane turned 90 degrees, ARAP's and SR-ARAP's
  *     rigidity error is below the stated fraction of linear bending's;
  *  5. el_measure: a uniform scale by s has mean edge change |s - 1|, volume ratio s^3.
@@ -171,49 +172,67 @@ static void test_monotone(void)
   TmMesh m = make_bar();
   const int nv = m.num_verts;
   double *targets = bt_doubles(3 * (size_t)nv), *out = bt_doubles(3 * (size_t)nv);
+  double *again = bt_doubles(3 * (size_t)nv);
   const double center[3] = {3.8, 0.25, 0.25}, axis[3] = {1.0, 0.0, 1.0 / 3.0};
   const double an = sqrt(1.0 + 1.0 / 9.0);
   const double unit[3] = {axis[0] / an, axis[1] / an, axis[2] / an};
-  bt_targets_rotate(&m, center, unit, PI / 2, NULL, targets);
-  for (int c = 0; c < EL_CONSTRAINT_COUNT; c++) {
-    ElParams p;
-    el_params_default(&p);
-    p.detail = EL_DETAIL_ARAP;
-    p.detail_start = g_start;
-    p.constraint = (ElConstraintMode)c;
-    p.detail_iterations = 40;
-    p.detail_tolerance = 1e-300;
-    ElBind *b = bt_bind(&m, &p, "monotone");
-    ElDeformInfo info;
-    bt_deform(b, targets, out, &info, "monotone");
-    TM_CHECK(
-        info.detail_iterations == 40, "expected 40 iterations, got %d", info.detail_iterations);
-    const ElDetailState *ds = &b->detail;
-    for (int k = 0; k + 1 < info.detail_iterations; k++) {
-      printf("ARAP %s merit after %2d solves: %.12e\n",
-             c ? "soft" : "hard",
-             k + 1,
-             ds->merit_trace[k]);
-      TM_CHECK(k == 0 || ds->merit_trace[k] <= ds->merit_trace[k - 1] * (1.0 + 1e-9),
-               "merit rose from %.12e to %.12e at iteration %d",
-               ds->merit_trace[k - 1],
-               ds->merit_trace[k],
-               k + 1);
+  /* 90 degrees, and 180, where some quasi-Newton steps fail Armijo's test and the plain step
+   * is taken instead */
+  const double angles[2] = {PI / 2, PI};
+  const int iterations[2] = {40, 60};
+  for (int a = 0; a < 2; a++) {
+    bt_targets_rotate(&m, center, unit, angles[a], NULL, targets);
+    for (int c = 0; c < EL_CONSTRAINT_COUNT; c++) {
+      ElParams p;
+      el_params_default(&p);
+      p.detail = EL_DETAIL_ARAP;
+      p.detail_start = g_start;
+      p.constraint = (ElConstraintMode)c;
+      p.detail_iterations = iterations[a];
+      p.detail_tolerance = 1e-300;
+      ElBind *b = bt_bind(&m, &p, "monotone");
+      ElDeformInfo info;
+      bt_deform(b, targets, out, &info, "monotone");
+      const int its = info.detail_iterations;
+      TM_CHECK(its == iterations[a], "expected %d iterations, got %d", iterations[a], its);
+      const ElDetailState *ds = &b->detail;
+      for (int k = 0; k + 1 < its; k++) {
+        printf("ARAP %s %3.0f deg: merit after %2d solves: %.12e\n",
+               c ? "soft" : "hard",
+               angles[a] * 180.0 / PI,
+               k + 1,
+               ds->merit_trace[k]);
+        /* every solve has its entry (the trace starts zeroed) */
+        TM_CHECK(ds->merit_trace[k] > 0.0, "no merit recorded after solve %d", k + 1);
+        TM_CHECK(k == 0 || ds->merit_trace[k] <= ds->merit_trace[k - 1] * (1.0 + 1e-9),
+                 "merit rose from %.12e to %.12e at iteration %d",
+                 ds->merit_trace[k - 1],
+                 ds->merit_trace[k],
+                 k + 1);
+      }
+      TM_CHECK(ds->merit_trace[its - 2] < 0.5 * ds->merit_trace[0],
+               "the merit barely fell: %g -> %g",
+               ds->merit_trace[0],
+               ds->merit_trace[its - 2]);
+      for (int v = 0; v < nv; v++) {
+        const double *R = ds->rot + 9 * v;
+        const double det = R[0] * (R[4] * R[8] - R[5] * R[7]) -
+                           R[1] * (R[3] * R[8] - R[5] * R[6]) + R[2] * (R[3] * R[7] - R[4] * R[6]);
+        TM_CHECK(fabs(det - 1.0) <= 1e-9, "rotation of vertex %d has det %g", v, det);
+      }
+      /* the same targets again (a redraw): the same bits, no solve */
+      bt_deform(b, targets, again, &info, "monotone repeat");
+      TM_CHECK(info.detail_iterations == 0 &&
+                   memcmp(again, out, sizeof(double) * 3 * (size_t)nv) == 0,
+               "a repeated deform took %d solves and moved %.3g",
+               info.detail_iterations,
+               bt_max_diff(again, out, nv));
+      el_bind_free(b);
     }
-    TM_CHECK(ds->merit_trace[38] < 0.5 * ds->merit_trace[0],
-             "the merit barely fell: %g -> %g",
-             ds->merit_trace[0],
-             ds->merit_trace[38]);
-    for (int v = 0; v < nv; v++) {
-      const double *R = ds->rot + 9 * v;
-      const double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
-                         R[2] * (R[3] * R[7] - R[4] * R[6]);
-      TM_CHECK(fabs(det - 1.0) <= 1e-9, "rotation of vertex %d has det %g", v, det);
-    }
-    el_bind_free(b);
   }
   free(targets);
   free(out);
+  free(again);
   tm_free(&m);
 }
 

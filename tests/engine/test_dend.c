@@ -17,8 +17,7 @@
  *     gain is moderate; all values are printed). And a rigid motion: both ends rotated
  *     by the same 90 degrees, DEND's max distance to the rigidly rotated bar is at most
  *     0.65 x the linear solve's (measured 0.59 x), converging within the default cap;
- *  5. warm start: repeating the same deform converges in 1 iteration and changes the
- *     result by at most the stop distance;
+ *  5. warm start: repeating the same deform takes no solve and returns the same bits;
  *  6. the iterative solver (GMRES, tolerance 1e-11) gives the direct DEND result to
  *     1e-6 * bbox diagonal; soft DEND keeps the handle near its target.
  */
@@ -165,15 +164,15 @@ static void test_hard_exact_and_converges(void)
                  v);
       }
     }
-    /* warm start: the same deform again is already converged */
+    /* the same deform again returns the same result, bit for bit, without a solve */
     ElDeformInfo info2;
     bt_deform(b, targets, again, &info2, what);
-    const double step = bt_max_diff(again, out, m.num_verts);
-    TM_CHECK(info2.detail_iterations == 1 && step <= p.detail_tolerance * bt_bbox_diag(&m),
+    TM_CHECK(info2.detail_iterations == 0 &&
+                 memcmp(again, out, sizeof(double) * 3 * (size_t)m.num_verts) == 0,
              "%s: repeat took %d iterations, moved %.3g",
              what,
              info2.detail_iterations,
-             step);
+             bt_max_diff(again, out, m.num_verts));
     el_bind_free(b);
     free(out);
     free(targets);

@@ -320,7 +320,8 @@ typedef struct ElDeformInfo {
  * read (free entries may hold anything, even NaN). r_positions: 3 * num_verts output, all
  * vertices (may alias targets). Never allocates. On error r_positions is left untouched.
  * Iterative solves that stop at max_iterations return EL_OK with info->converged = 0.
- * DEND warm-starts from the previous deform of the same handle. info may be NULL. */
+ * The detail modes start from the previous deform of the same handle (its rotations; with
+ * the same targets its result, without a solve). info may be NULL. */
 ElStatus el_deform(
     ElBind *bind, const double *targets, double *r_positions, ElDeformInfo *info, ElError *err);
 
@@ -329,7 +330,8 @@ ElStatus el_deform(
 ElStatus el_deform_float(
     ElBind *bind, const float *targets, float *r_positions, ElDeformInfo *info, ElError *err);
 
-/* Forget the DEND warm start (next deform starts from the linear solution). */
+/* Forget the detail modes' warm start: the next deform starts cold (ElParams.detail_start),
+ * as the first one did, so its result does not depend on what the handle deformed before. */
 void el_bind_reset_warm_start(ElBind *bind);
 
 /* ------------------------------------------------------------------------------------ */

@@ -29,9 +29,9 @@
  *   the last iterates (anderson.c, Peng et al. 2018) and keeps whichever of the plain step
  *   and the candidate has the lower merit; a rejected candidate restarts the acceleration.
  *
- * Start: a warm start (the previous deform of the same handle) begins with the previous
- * deform's rotations, so the first solve with unchanged targets returns the previous result
- * and stops there. Without one (the first deform, or after el_bind_reset_warm_start) every
+ * Start: the same targets as the previous deform return its result without a solve. A warm
+ * start (the previous deform of the same handle, other targets) begins with the previous
+ * deform's rotations. Without one (the first deform, or after el_bind_reset_warm_start) every
  * rotation is the identity, so the first solve is the mode's own linear solve (ARAP: the
  * membrane energy of W, as Sorkine and Alexa and CGAL start; DEND: the linear energy plus the
  * unturned edges), or, with detail_start LINEAR, the rotations are fitted to the linear
@@ -100,6 +100,7 @@ void el_detail_free(ElDetailState *ds, cholmod_common *cc)
   free(ds->prev);
   free(ds->merit_trace);
   free(ds->warm);
+  free(ds->last_rhs);
   memset(ds, 0, sizeof(*ds));
 }
 
@@ -124,17 +125,18 @@ static ElStatus alloc_common(
   ds->rot = malloc(sizeof(double) * 9 * nvs);
   ds->corr = malloc(sizeof(double) * 3 * nvs);
   ds->warm = malloc(sizeof(double) * 3 * nvs);
+  ds->last_rhs = malloc(sizeof(double) * n3);
   ds->rot_plain = malloc(sizeof(double) * 9 * nvs);
   ds->rot_cand = malloc(sizeof(double) * 9 * nvs);
   ds->per_vertex = malloc(sizeof(double) * 2 * (nvs > 0 ? nvs : 1));
   ds->cur = malloc(sizeof(double) * n3);
-  ds->merit_trace = malloc(sizeof(double) * (size_t)ds->max_outer);
+  ds->merit_trace = calloc((size_t)ds->max_outer, sizeof(double));
   ds->cand = malloc(sizeof(double) * n3);
   ds->bytes = sizeof(int) * (dend ? ntri3 + nvs + 1 + ncorner : 0) +
-              sizeof(double) * (((dend ? 3 : 0) + 44) * nvs + 2 * n3);
+              sizeof(double) * (((dend ? 3 : 0) + 44) * nvs + 3 * n3);
   if ((dend && (!ds->tris || !ds->corner_start || !ds->corners || !ds->prev)) || !ds->rot ||
-      !ds->corr || !ds->warm || !ds->rot_plain || !ds->rot_cand || !ds->per_vertex || !ds->cur ||
-      !ds->cand || !ds->merit_trace) {
+      !ds->corr || !ds->warm || !ds->last_rhs || !ds->rot_plain || !ds->rot_cand ||
+      !ds->per_vertex || !ds->cur || !ds->cand || !ds->merit_trace) {
     return el_error_set(err,
                         EL_ERR_NO_MEMORY,
                         "out of memory allocating the detail-mode data (%zu bytes)",
@@ -454,6 +456,7 @@ static ElStatus quasi_newton(
   while (count < ds->max_outer) {
     memcpy(b->rhs, ds->grad, sizeof(double) * n3);
     el_lbfgs_first_loop(&ds->qn, b->rhs);
+    memset(b->sol, 0, sizeof(double) * n3); /* an iterative solver's start for a direction */
     ElStatus st = el_bind_solve(b, b->rhs, b->sol, res, err);
     if (st != EL_OK) {
       return st;
@@ -478,13 +481,18 @@ static ElStatus quasi_newton(
      * rounding-level difference of much larger sums): twice the current merit's, not the
      * trial's, whose own rounding grows with how far off it is and let a wild trial pass */
     if (ds->qn.count > 0 && !(merit_t <= merit + EL_DETAIL_ARMIJO * slope + 2.0 * slack)) {
-      /* the plain step instead, with a fresh history: it never raises the merit */
+      /* the plain step instead, with a fresh history: it never raises the merit; the rejected
+       * solve left the iterate, and so the merit, where it was */
       el_lbfgs_reset(&ds->qn);
       gamma = 1.0;
+      if (ds->merit_trace != NULL) {
+        ds->merit_trace[count - 1] = merit;
+      }
       if (count >= ds->max_outer) {
         break;
       }
       memcpy(b->rhs, ds->grad, sizeof(double) * n3);
+      memset(b->sol, 0, sizeof(double) * n3);
       st = el_bind_solve(b, b->rhs, b->sol, res, err);
       if (st != EL_OK) {
         return st;
@@ -613,7 +621,15 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
       memcpy(ds->rot + 9 * v, I3, sizeof(I3));
     }
     memcpy(ds->warm, X, sizeof(double) * 3 * nvs);
+    memcpy(ds->last_rhs, b->rhs_con, sizeof(double) * 3 * n);
     ds->have_warm = 1;
+    return EL_OK;
+  }
+
+  /* the same targets as the previous deform (a viewport redraw, a re-evaluated frame): its
+   * result, bit for bit, without a solve */
+  if (ds->have_warm && memcmp(b->rhs_con, ds->last_rhs, sizeof(double) * 3 * n) == 0) {
+    memcpy(X, ds->warm, sizeof(double) * 3 * nvs);
     return EL_OK;
   }
 
@@ -638,8 +654,8 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
     return st;
   }
   int count = 1;
-  /* with a warm start ds->cur still holds the previous result: the same targets give it
-   * back after this one solve */
+  /* with a warm start ds->cur still holds the previous result: stop at once if this solve
+   * lands within the tolerance of it */
   const int done = warm && max_step(b, b->sol, ds->cur) <= ds->stop_distance;
   memcpy(ds->cur, b->sol, sizeof(double) * 3 * n);
   double merit = INFINITY, slack = 0.0;
@@ -661,6 +677,9 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
   el_scatter_solution(b, ds->cur, X);
   *r_outer = count;
   memcpy(ds->warm, X, sizeof(double) * 3 * nvs);
+  memcpy(ds->last_rhs, b->rhs_con, sizeof(double) * 3 * n);
+  /* the iterative solvers start the next deform's first solve from b->sol */
+  memcpy(b->sol, ds->cur, sizeof(double) * 3 * n);
   ds->have_warm = 1;
   return EL_OK;
 }

@@ -13,7 +13,7 @@
  * the bits of cholmod_l_ssmult, sorted without its two transposes), sums cholmod_l_add, row
  * scaling cholmod_l_scale.
  */
-#include "solver.h"
+#include "internal.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -34,6 +34,20 @@ static inline double el_dot(const double *a, const double *b, size_t n)
   return s;
 }
 
+/* ---- progress.c: the bind's progress callback ----------------------------------------- */
+
+typedef struct ElProgress {
+  ElProgressFn fn; /* NULL: no reporting, never cancelled */
+  void *user;
+  double last; /* last fraction reported (kept non-decreasing) */
+} ElProgress;
+
+/* Reports `within` (0..1) of `stage` as a fraction of the whole bind; returns non-zero if
+ * the callback asked to cancel. */
+int el_progress(ElProgress *p, ElBindStage stage, double within);
+/* EL_ERR_CANCELLED with a message naming the stage. */
+ElStatus el_progress_cancelled(ElError *err, ElBindStage stage);
+
 /* ---- input validation (validate.c) -------------------------------------------------- */
 /* Checks counts, NULL pointers, index ranges, finite coordinates, roles, weights.
  * require_roles: also checks roles/weights arrays (bind), not for el_laplacian. */
@@ -128,13 +142,12 @@ ElStatus el_build_curvature(const ElTopology *topo,
 /* energy.c: A from L (see elastica.h). Also returns the Laplacian it used if r_L != NULL
  * (caller frees). Its two steps: el_energy_laplacian (the Laplacian of params, exact zeros
  * dropped) and el_energy_from_laplacian (A from that L; L is not freed); between them it
- * reports progress (stage OPERATORS) to progress (a struct ElProgress of solver.h; NULL:
- * none), and if that cancels returns NULL with EL_ERR_CANCELLED. */
-struct ElProgress;
+ * reports progress (stage OPERATORS) to progress (NULL: none), and if that cancels returns
+ * NULL with EL_ERR_CANCELLED. */
 cholmod_sparse *el_build_energy(const ElTopology *topo,
                                 const double *co,
                                 const ElParams *params,
-                                struct ElProgress *progress,
+                                ElProgress *progress,
                                 cholmod_sparse **r_L,
                                 cholmod_common *cc,
                                 ElError *err);

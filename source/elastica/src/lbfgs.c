@@ -10,9 +10,9 @@
  *     r = H_0 q                                    (the caller's solve)
  *     for i = oldest..newest: beta = rho_i y_i . r,  r += (alpha_i - beta) s_i
  * The two loops are el_lbfgs_first_loop and el_lbfgs_second_loop. A pair is kept only when
- * y . s > 0 (curvature condition), so H stays positive definite and -H g is a descent
- * direction. Every reduction is a plain serial loop, so the result does not depend on the
- * number of threads. Nothing here allocates after el_lbfgs_init.
+ * y . s > 1e-12 |y| |s| (the curvature condition, with a margin for rounding), so H stays positive
+ * definite and -H g is a descent direction. Every reduction is a plain serial loop, so the result
+ * does not depend on the number of threads. Nothing here allocates after el_lbfgs_init.
  */
 #include "solver.h"
 

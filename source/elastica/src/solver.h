@@ -18,20 +18,6 @@
 
 #include <suitesparse/umfpack.h>
 
-/* ---- progress.c: the bind's progress callback ----------------------------------------- */
-
-typedef struct ElProgress {
-  ElProgressFn fn; /* NULL: no reporting, never cancelled */
-  void *user;
-  double last; /* last fraction reported (kept non-decreasing) */
-} ElProgress;
-
-/* Reports `within` (0..1) of `stage` as a fraction of the whole bind; returns non-zero if
- * the callback asked to cancel. */
-int el_progress(ElProgress *p, ElBindStage stage, double within);
-/* EL_ERR_CANCELLED with a message naming the stage. */
-ElStatus el_progress_cancelled(ElError *err, ElBindStage stage);
-
 /* ---- threads.c: BLAS / OpenMP thread counts around CHOLMOD calls ------------------------ */
 
 typedef struct ElThreads {
@@ -350,7 +336,7 @@ ElStatus el_lbfgs_init(ElLbfgs *lb, int depth, size_t len, ElError *err);
 void el_lbfgs_free(ElLbfgs *lb);
 void el_lbfgs_reset(ElLbfgs *lb);
 /* Keeps the pair (x_new - x_old, g_new - g_old) if it satisfies the curvature condition
- * y . s > 0 (returns 1), else keeps nothing (returns 0). */
+ * y . s > 1e-12 |y| |s| (returns 1), else keeps nothing (returns 0). */
 int el_lbfgs_push(ElLbfgs *lb,
                   const double *x_new,
                   const double *x_old,
@@ -386,6 +372,7 @@ typedef struct ElDetailState {
   double *corr;      /* 3 * num_verts, column-major: correction of the right-hand side */
   double *prev;      /* DEND: 3 * num_verts scratch of its bind; NULL for ARAP */
   double *warm;      /* 3 * num_verts result of the previous deform (interleaved) */
+  double *last_rhs;  /* n x 3: the previous deform's constraint right-hand side */
   int have_warm;
   ElDend dend;
   ElArap arap;
