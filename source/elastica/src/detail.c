@@ -15,22 +15,23 @@
  *   ARAP (and SR-ARAP without smoothing): the local step minimizes the energy for the
  *   positions, so the merit f(x) = min_R E(x, R) / 4 (+ the soft penalty) has the gradient
  *   M x - rhs(R(x)), and the alternation is the step x - M^-1 grad f. The iteration is
- *   L-BFGS on f with the bind's factor as H_0 = M^-1 (lbfgs.c; Liu, Bouaziz and Kavan 2017),
- *   so its first step is the plain one; a step is kept if it satisfies Armijo's condition up
- *   to the merit's rounding, otherwise the history is dropped and the plain step taken, which
- *   never raises the merit: the accepted iterates decrease monotonically (test_arap asserts
- *   it). Measured on the 104k armadillo turned 90 degrees (docs/method.md): the merit's
- *   excess over its minimum after 30, 60 and 100 solves is 0.55, 0.18 and 0.31 times that of
- *   the Anderson iteration ARAP used before (after 10 solves 1.08 times), with half its
+ *   L-BFGS on f with the bind's factor as H_0 = gamma M^-1 (lbfgs.c; Liu, Bouaziz and Kavan
+ *   2017), so its first step is the plain one; gamma follows the step length that the
+ *   merit's parabola along the last step asked for. A step is kept if it satisfies Armijo's
+ *   condition up to the merit's rounding, otherwise the history is dropped and the plain
+ *   step taken, which never raises the merit: the accepted iterates decrease monotonically
+ *   (test_arap asserts it). Measured on the 104k armadillo turned 90 degrees
+ *   (docs/method.md): the merit's excess over its minimum after 10, 30 and 60 solves is
+ *   0.81, 0.20 and 0.02 times that of the Anderson iteration ARAP used before, with half its
  *   history's memory.
  *   DEND and SR-ARAP: their rotations (DEND's corner fit, SR-ARAP's Jacobi sweep) do not
  *   minimize the merit, so each iteration also forms the Anderson-accelerated candidate from
  *   the last iterates (anderson.c, Peng et al. 2018) and keeps whichever of the plain step
  *   and the candidate has the lower merit; a rejected candidate restarts the acceleration.
  *
- * Start: a warm start (the previous deform of the same handle) begins with the previous
- * deform's rotations, so the first solve with unchanged targets returns the previous result
- * and stops there. Without one (the first deform, or after el_bind_reset_warm_start) every
+ * Start: the same targets as the previous deform return its result without a solve. A warm
+ * start (the previous deform of the same handle, other targets) begins with the previous
+ * deform's rotations. Without one (the first deform, or after el_bind_reset_warm_start) every
  * rotation is the identity, so the first solve is the mode's own linear solve (ARAP: the
  * membrane energy of W, as Sorkine and Alexa and CGAL start; DEND: the linear energy plus the
  * unturned edges), or, with detail_start LINEAR, the rotations are fitted to the linear
@@ -67,6 +68,11 @@ static const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 /* The merit's rounding error in units of DBL_EPSILON times the sum of the squares it is the
  * difference of (a generous bound for the per-vertex sums and the serial total). */
 #define EL_DETAIL_ROUNDING 64.0
+/* The largest scale gamma of the quasi-Newton iteration's initial inverse Hessian gamma M^-1.
+ * The merit is a minimum of quadratics that all have the Hessian M, so its own Hessian is at
+ * most M and the plain step (gamma = 1) never too long; along the steps of a large turn it is
+ * much smaller (the steps' parabolas asked for 2-3.3 x on the 104k armadillo). */
+#define EL_DETAIL_QN_SCALE_MAX 4.0
 /* Armijo's sufficient-decrease constant of the quasi-Newton step (Nocedal and Wright). */
 #define EL_DETAIL_ARMIJO 1.0e-4
 
@@ -94,6 +100,7 @@ void el_detail_free(ElDetailState *ds, cholmod_common *cc)
   free(ds->prev);
   free(ds->merit_trace);
   free(ds->warm);
+  free(ds->last_rhs);
   memset(ds, 0, sizeof(*ds));
 }
 
@@ -118,17 +125,18 @@ static ElStatus alloc_common(
   ds->rot = malloc(sizeof(double) * 9 * nvs);
   ds->corr = malloc(sizeof(double) * 3 * nvs);
   ds->warm = malloc(sizeof(double) * 3 * nvs);
+  ds->last_rhs = malloc(sizeof(double) * n3);
   ds->rot_plain = malloc(sizeof(double) * 9 * nvs);
   ds->rot_cand = malloc(sizeof(double) * 9 * nvs);
   ds->per_vertex = malloc(sizeof(double) * 2 * (nvs > 0 ? nvs : 1));
   ds->cur = malloc(sizeof(double) * n3);
-  ds->merit_trace = malloc(sizeof(double) * (size_t)ds->max_outer);
+  ds->merit_trace = calloc((size_t)ds->max_outer, sizeof(double));
   ds->cand = malloc(sizeof(double) * n3);
   ds->bytes = sizeof(int) * (dend ? ntri3 + nvs + 1 + ncorner : 0) +
-              sizeof(double) * (((dend ? 3 : 0) + 44) * nvs + 2 * n3);
+              sizeof(double) * (((dend ? 3 : 0) + 44) * nvs + 3 * n3);
   if ((dend && (!ds->tris || !ds->corner_start || !ds->corners || !ds->prev)) || !ds->rot ||
-      !ds->corr || !ds->warm || !ds->rot_plain || !ds->rot_cand || !ds->per_vertex || !ds->cur ||
-      !ds->cand || !ds->merit_trace) {
+      !ds->corr || !ds->warm || !ds->last_rhs || !ds->rot_plain || !ds->rot_cand ||
+      !ds->per_vertex || !ds->cur || !ds->cand || !ds->merit_trace) {
     return el_error_set(err,
                         EL_ERR_NO_MEMORY,
                         "out of memory allocating the detail-mode data (%zu bytes)",
@@ -389,15 +397,6 @@ static ElStatus linear_start(ElBind *b, ElIterativeResult *res, double *X, ElErr
   return EL_OK;
 }
 
-static double dot(const double *a, const double *b, size_t l)
-{
-  double s = 0.0;
-  for (size_t i = 0; i < l; i++) {
-    s += a[i] * b[i];
-  }
-  return s;
-}
-
 typedef struct GradientRange {
   const ElBind *b;
   const double *x;
@@ -450,19 +449,26 @@ static ElStatus quasi_newton(
   const size_t n = (size_t)b->sys.n, n3 = 3 * n;
   double *X = b->out;
   int count = *r_count;
+  double gamma = 1.0; /* H_0 = gamma M^-1 */
   el_lbfgs_reset(&ds->qn);
   build_rhs(b);
   merit_gradient(b, ds->cur, ds->grad);
   while (count < ds->max_outer) {
     memcpy(b->rhs, ds->grad, sizeof(double) * n3);
     el_lbfgs_first_loop(&ds->qn, b->rhs);
+    memset(b->sol, 0, sizeof(double) * n3); /* an iterative solver's start for a direction */
     ElStatus st = el_bind_solve(b, b->rhs, b->sol, res, err);
     if (st != EL_OK) {
       return st;
     }
     count++;
+    if (ds->qn.count > 0) {
+      for (size_t i = 0; i < n3; i++) {
+        b->sol[i] *= gamma;
+      }
+    }
     el_lbfgs_second_loop(&ds->qn, b->sol);
-    const double slope = -dot(ds->grad, b->sol, n3);
+    const double slope = -el_dot(ds->grad, b->sol, n3);
     double merit_t = INFINITY, slack_t = 0.0;
     if (slope < 0.0 || ds->qn.count == 0) {
       for (size_t i = 0; i < n3; i++) {
@@ -472,15 +478,21 @@ static ElStatus quasi_newton(
       merit_t = local_step(b, ds->cand, X, ds->rot_cand, &slack_t);
     }
     /* Armijo's condition, up to the merits' rounding (near a rigid motion the merit is the
-     * rounding-level difference of much larger sums) */
-    if (ds->qn.count > 0 &&
-        !(merit_t <= merit + EL_DETAIL_ARMIJO * slope + fmax(slack, slack_t))) {
-      /* the plain step instead, with a fresh history: it never raises the merit */
+     * rounding-level difference of much larger sums): twice the current merit's, not the
+     * trial's, whose own rounding grows with how far off it is and let a wild trial pass */
+    if (ds->qn.count > 0 && !(merit_t <= merit + EL_DETAIL_ARMIJO * slope + 2.0 * slack)) {
+      /* the plain step instead, with a fresh history: it never raises the merit; the rejected
+       * solve left the iterate, and so the merit, where it was */
       el_lbfgs_reset(&ds->qn);
+      gamma = 1.0;
+      if (ds->merit_trace != NULL) {
+        ds->merit_trace[count - 1] = merit;
+      }
       if (count >= ds->max_outer) {
         break;
       }
       memcpy(b->rhs, ds->grad, sizeof(double) * n3);
+      memset(b->sol, 0, sizeof(double) * n3);
       st = el_bind_solve(b, b->rhs, b->sol, res, err);
       if (st != EL_OK) {
         return st;
@@ -498,6 +510,14 @@ static ElStatus quasi_newton(
                           EL_ERR_NONFINITE,
                           "the detail-preserving iteration produced non-finite positions; "
                           "lower the detail strength or use detail none");
+    }
+    /* the step length the merit's parabola along this step asks for: phi(t) = merit + slope t
+     * + c t^2 through phi(1) = merit_t; the next step is scaled by it (within a factor of 2 a
+     * step, and gamma within [1, EL_DETAIL_QN_SCALE_MAX]) */
+    if (ds->qn.count > 0) {
+      const double c = merit_t - merit - slope;
+      const double t_best = c > 0.0 ? -slope / (2.0 * c) : 2.0;
+      gamma = fmin(fmax(gamma * fmin(fmax(t_best, 0.5), 2.0), 1.0), EL_DETAIL_QN_SCALE_MAX);
     }
     swap_ptr(&ds->cur, &ds->cand);
     swap_ptr(&ds->rot, &ds->rot_cand);
@@ -601,7 +621,15 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
       memcpy(ds->rot + 9 * v, I3, sizeof(I3));
     }
     memcpy(ds->warm, X, sizeof(double) * 3 * nvs);
+    memcpy(ds->last_rhs, b->rhs_con, sizeof(double) * 3 * n);
     ds->have_warm = 1;
+    return EL_OK;
+  }
+
+  /* the same targets as the previous deform (a viewport redraw, a re-evaluated frame): its
+   * result, bit for bit, without a solve */
+  if (ds->have_warm && memcmp(b->rhs_con, ds->last_rhs, sizeof(double) * 3 * n) == 0) {
+    memcpy(X, ds->warm, sizeof(double) * 3 * nvs);
     return EL_OK;
   }
 
@@ -626,8 +654,8 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
     return st;
   }
   int count = 1;
-  /* with a warm start ds->cur still holds the previous result: the same targets give it
-   * back after this one solve */
+  /* with a warm start ds->cur still holds the previous result: stop at once if this solve
+   * lands within the tolerance of it */
   const int done = warm && max_step(b, b->sol, ds->cur) <= ds->stop_distance;
   memcpy(ds->cur, b->sol, sizeof(double) * 3 * n);
   double merit = INFINITY, slack = 0.0;
@@ -649,6 +677,9 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
   el_scatter_solution(b, ds->cur, X);
   *r_outer = count;
   memcpy(ds->warm, X, sizeof(double) * 3 * nvs);
+  memcpy(ds->last_rhs, b->rhs_con, sizeof(double) * 3 * n);
+  /* the iterative solvers start the next deform's first solve from b->sol */
+  memcpy(b->sol, ds->cur, sizeof(double) * 3 * n);
   ds->have_warm = 1;
   return EL_OK;
 }

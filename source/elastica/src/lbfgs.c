@@ -10,9 +10,9 @@
  *     r = H_0 q                                    (the caller's solve)
  *     for i = oldest..newest: beta = rho_i y_i . r,  r += (alpha_i - beta) s_i
  * The two loops are el_lbfgs_first_loop and el_lbfgs_second_loop. A pair is kept only when
- * y . s > 0 (curvature condition), so H stays positive definite and -H g is a descent
- * direction. Every reduction is a plain serial loop, so the result does not depend on the
- * number of threads. Nothing here allocates after el_lbfgs_init.
+ * y . s > 1e-12 |y| |s| (the curvature condition, with a margin for rounding), so H stays positive
+ * definite and -H g is a descent direction. Every reduction is a plain serial loop, so the result
+ * does not depend on the number of threads. Nothing here allocates after el_lbfgs_init.
  */
 #include "solver.h"
 
@@ -60,15 +60,6 @@ void el_lbfgs_reset(ElLbfgs *lb)
   lb->head = 0;
 }
 
-static double dot(const double *a, const double *b, size_t l)
-{
-  double s = 0.0;
-  for (size_t i = 0; i < l; i++) {
-    s += a[i] * b[i];
-  }
-  return s;
-}
-
 /* Slot k of the ring, counted from the oldest kept pair (0) to the newest (count - 1). */
 static int slot(const ElLbfgs *lb, int k)
 {
@@ -113,7 +104,7 @@ void el_lbfgs_first_loop(ElLbfgs *lb, double *q)
   for (int k = lb->count - 1; k >= 0; k--) {
     const int i = slot(lb, k);
     const double *s = lb->s + (size_t)i * l, *y = lb->y + (size_t)i * l;
-    const double a = lb->rho[i] * dot(s, q, l);
+    const double a = lb->rho[i] * el_dot(s, q, l);
     lb->alpha[i] = a;
     for (size_t t = 0; t < l; t++) {
       q[t] -= a * y[t];
@@ -127,7 +118,7 @@ void el_lbfgs_second_loop(const ElLbfgs *lb, double *r)
   for (int k = 0; k < lb->count; k++) {
     const int i = slot(lb, k);
     const double *s = lb->s + (size_t)i * l, *y = lb->y + (size_t)i * l;
-    const double beta = lb->rho[i] * dot(y, r, l);
+    const double beta = lb->rho[i] * el_dot(y, r, l);
     const double c = lb->alpha[i] - beta;
     for (size_t t = 0; t < l; t++) {
       r[t] += c * s[t];
