@@ -454,6 +454,7 @@ static ElStatus quasi_newton(
   build_rhs(b);
   merit_gradient(b, ds->cur, ds->grad);
   while (count < ds->max_outer) {
+    int plain = ds->qn.count == 0; /* this step is the plain alternation's */
     memcpy(b->rhs, ds->grad, sizeof(double) * n3);
     el_lbfgs_first_loop(&ds->qn, b->rhs);
     memset(b->sol, 0, sizeof(double) * n3); /* an iterative solver's start for a direction */
@@ -485,6 +486,7 @@ static ElStatus quasi_newton(
        * solve left the iterate, and so the merit, where it was */
       el_lbfgs_reset(&ds->qn);
       gamma = 1.0;
+      plain = 1;
       if (ds->merit_trace != NULL) {
         ds->merit_trace[count - 1] = merit;
       }
@@ -526,13 +528,21 @@ static ElStatus quasi_newton(
     if (ds->merit_trace != NULL && count - 1 < ds->max_outer) {
       ds->merit_trace[count - 1] = merit;
     }
-    if (step <= ds->stop_distance || count >= ds->max_outer) {
+    if (count >= ds->max_outer || (step <= ds->stop_distance && plain)) {
       break;
     }
     build_rhs(b);
     swap_ptr(&ds->grad, &ds->grad_prev);
     merit_gradient(b, ds->cur, ds->grad);
-    el_lbfgs_push(&ds->qn, ds->cur, ds->cand, ds->grad, ds->grad_prev);
+    if (step <= ds->stop_distance) {
+      /* a short quasi-Newton step need not mean a short plain one (the stop's measure): the
+       * next step is the plain one, and stops the iteration if it is short too */
+      el_lbfgs_reset(&ds->qn);
+      gamma = 1.0;
+    }
+    else {
+      el_lbfgs_push(&ds->qn, ds->cur, ds->cand, ds->grad, ds->grad_prev);
+    }
   }
   *r_count = count;
   return EL_OK;
