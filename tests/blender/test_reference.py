@@ -70,8 +70,9 @@ def test_other_settings_match_engine():
         # another point (warm start) than the CLI, the fixed point is the same.
         (dict(detail_type="DEND", detail_tolerance=1e-9, detail_iterations=300),
          ["--detail", "dend", "--detail-tolerance", "1e-9", "--detail-iterations", "300"]),
-        (dict(detail_type="ARAP", detail_tolerance=1e-9, detail_iterations=300),
-         ["--detail", "arap", "--detail-tolerance", "1e-9", "--detail-iterations", "300"]),
+        # (ARAP's quasi-Newton iteration takes 327 solves to this tolerance here.)
+        (dict(detail_type="ARAP", detail_tolerance=1e-9, detail_iterations=1000),
+         ["--detail", "arap", "--detail-tolerance", "1e-9", "--detail-iterations", "1000"]),
     ):
         ob, md, empty, fixed, handle, bind_world = build_scene(**props)
         bpy.context.scene.frame_set(16)
