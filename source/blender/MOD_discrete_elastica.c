@@ -1213,6 +1213,13 @@ int MOD_discrete_elastica_input_verts_num(const ModifierData *md_eval)
   return (rt != NULL && rt->kind == RUNTIME_EVAL) ? rt->verts_num : -1;
 }
 
+/** The session UUID of the original of an evaluated mesh (copies made by the depsgraph have
+ * none of their own); unique in the session, never reused. */
+static unsigned int mesh_session_uuid(const Mesh *mesh)
+{
+  return mesh->id.orig_id != NULL ? mesh->id.orig_id->session_uuid : mesh->id.session_uuid;
+}
+
 /**
  * Whether the engine handle's key (settings, rest shape, roles, weights, handle indices,
  * triangles) is known to be unchanged since the last evaluation checked it in full, without
@@ -1234,13 +1241,6 @@ int MOD_discrete_elastica_input_verts_num(const ModifierData *md_eval)
  * unchanged this way (a constructive or weight modifier before this one, edit mode, a copy,
  * the first evaluation after loading) gets the full check, as before.
  */
-/** The session UUID of the original of an evaluated mesh (copies made by the depsgraph have
- * none of their own); unique in the session, never reused. */
-static unsigned int mesh_session_uuid(const Mesh *mesh)
-{
-  return mesh->id.orig_id != NULL ? mesh->id.orig_id->session_uuid : mesh->id.session_uuid;
-}
-
 static bool key_is_current(const DiscreteElasticaModifierData *demd,
                            const DiscreteElasticaRuntime *rt,
                            const ModifierEvalContext *ctx,
@@ -1281,14 +1281,12 @@ static void key_record(DiscreteElasticaRuntime *rt,
 }
 
 /**
- * \param input_is_object_mesh: `mesh` is the object's own (evaluated) mesh, as no modifier
- * before this one made another (see #key_is_current).
- */
-/**
  * The full check of the engine handle's key, and the Bind step: reads the triangles and the
  * vertex groups, hashes the rest mesh (#compute_signature), binds or collects a bind job's
  * input when binding, takes a finished bind job's handle, and rebuilds the engine handle when
  * the key changed. Records what it saw for #key_is_current.
+ * \param input_is_object_mesh: `mesh` is the object's own (evaluated) mesh, as no modifier
+ * before this one made another (see #key_is_current).
  * \return the runtime with a bound engine handle to deform with, or NULL when this evaluation
  * ends here (an error is shown, or it was the Bind step).
  */
