@@ -3,7 +3,7 @@ groups nor hashes the rest mesh (the key check relies on the depsgraph's update 
 key_is_current in the modifier). These tests change what the bind depends on after several
 such evaluations and check that the next evaluation sees it: a triangulation changed with the
 same vertex, edge and face counts, a vertex moved out of the handle group, a soft weight
-changed. Each result must equal that of a second object, identical after the change, bound
+changed, and the group changed while the modifier is switched off. Each result must equal that of a second object, identical after the change, bound
 afresh (the same engine input, so the same positions)."""
 import math
 import os
@@ -113,4 +113,22 @@ def test_soft_weight_changed():
     compare_with_twin("soft weight", ob, twin, md, md_twin, empty, before)
 
 
-run([test_triangulation_changed_same_counts, test_handle_group_changed, test_soft_weight_changed])
+def test_handle_group_changed_while_disabled():
+    """The modifier off while the group changes (a weight-painting workflow): the change is
+    consumed by an update that does not evaluate the modifier, and must still be seen when it
+    is switched back on."""
+    ob, twin, md, md_twin, empty, fixed, handle = two_bars()
+    animate(ob, empty)
+    before = pose_result(ob, empty)
+    md.show_viewport = False
+    evaluated_coords(ob)
+    for o in (ob, twin):
+        o.vertex_groups["Handle"].remove(handle[::2])
+    evaluated_coords(ob)
+    animate(ob, empty, steps=2)
+    md.show_viewport = True
+    compare_with_twin("handle group while disabled", ob, twin, md, md_twin, empty, before)
+
+
+run([test_triangulation_changed_same_counts, test_handle_group_changed, test_soft_weight_changed,
+     test_handle_group_changed_while_disabled])
