@@ -436,18 +436,46 @@ static void merit_gradient(const ElBind *b, const double *x, double *g)
   el_parallel_range(&b->threads, (long)b->sys.n, gradient_range, &cx);
 }
 
+/* b->sol = M^-1 b->rhs for a direction, the iterative solvers starting from zero. */
+static ElStatus solve_direction(ElBind *b, ElIterativeResult *res, ElError *err)
+{
+  memset(b->sol, 0, sizeof(double) * 3 * (size_t)b->sys.n);
+  return el_bind_solve(b, b->rhs, b->sol, res, err);
+}
+
+/* The trial iterate ds->cand = ds->cur - b->sol, its rotations into ds->rot_cand; returns its
+ * merit (local_step). */
+static double trial_step(ElBind *b, double *r_slack)
+{
+  ElDetailState *ds = &b->detail;
+  const size_t n3 = 3 * (size_t)b->sys.n;
+  for (size_t i = 0; i < n3; i++) {
+    ds->cand[i] = ds->cur[i] - b->sol[i];
+  }
+  el_scatter_solution(b, ds->cand, b->out);
+  return local_step(b, ds->cand, b->out, ds->rot_cand, r_slack);
+}
+
+static ElStatus nonfinite_error(ElError *err)
+{
+  return el_error_set(err,
+                      EL_ERR_NONFINITE,
+                      "the detail-preserving iteration produced non-finite positions; "
+                      "lower the detail strength or use detail none");
+}
+
 /* ARAP's iteration after the first solve: L-BFGS on the merit f(x) = min_R E(x, R) / 4
  * (+ soft penalty), whose gradient is M x - rhs(R(x)): the plain alternation is the step
- * x - M^-1 grad, so with H_0 = M^-1 (the factor of the bind) the first quasi-Newton step is
- * the plain one. Each iteration: one solve for the direction, one rotation fit at the trial
- * point, which is kept if it satisfies Armijo's condition; otherwise the history is dropped
- * and the plain step taken (it never raises the merit). */
+ * x - M^-1 grad, so with H_0 = gamma M^-1 (the factor of the bind; gamma 1 while the history
+ * is empty) the first quasi-Newton step is the plain one. Each iteration: one solve for the
+ * direction, one rotation fit at the trial point, which is kept if it satisfies Armijo's
+ * condition; otherwise the history is dropped and the plain step taken (it never raises the
+ * merit). The iteration stops on a short plain step. */
 static ElStatus quasi_newton(
     ElBind *b, ElIterativeResult *res, int *r_count, double merit, double slack, ElError *err)
 {
   ElDetailState *ds = &b->detail;
-  const size_t n = (size_t)b->sys.n, n3 = 3 * n;
-  double *X = b->out;
+  const size_t n3 = 3 * (size_t)b->sys.n;
   int count = *r_count;
   double gamma = 1.0; /* H_0 = gamma M^-1 */
   el_lbfgs_reset(&ds->qn);
@@ -457,8 +485,7 @@ static ElStatus quasi_newton(
     int plain = ds->qn.count == 0; /* this step is the plain alternation's */
     memcpy(b->rhs, ds->grad, sizeof(double) * n3);
     el_lbfgs_first_loop(&ds->qn, b->rhs);
-    memset(b->sol, 0, sizeof(double) * n3); /* an iterative solver's start for a direction */
-    ElStatus st = el_bind_solve(b, b->rhs, b->sol, res, err);
+    ElStatus st = solve_direction(b, res, err);
     if (st != EL_OK) {
       return st;
     }
@@ -472,11 +499,7 @@ static ElStatus quasi_newton(
     const double slope = -el_dot(ds->grad, b->sol, n3);
     double merit_t = INFINITY, slack_t = 0.0;
     if (slope < 0.0 || ds->qn.count == 0) {
-      for (size_t i = 0; i < n3; i++) {
-        ds->cand[i] = ds->cur[i] - b->sol[i];
-      }
-      el_scatter_solution(b, ds->cand, X);
-      merit_t = local_step(b, ds->cand, X, ds->rot_cand, &slack_t);
+      merit_t = trial_step(b, &slack_t);
     }
     /* Armijo's condition, up to the merits' rounding (near a rigid motion the merit is the
      * rounding-level difference of much larger sums): twice the current merit's, not the
@@ -494,24 +517,16 @@ static ElStatus quasi_newton(
         break;
       }
       memcpy(b->rhs, ds->grad, sizeof(double) * n3);
-      memset(b->sol, 0, sizeof(double) * n3);
-      st = el_bind_solve(b, b->rhs, b->sol, res, err);
+      st = solve_direction(b, res, err);
       if (st != EL_OK) {
         return st;
       }
       count++;
-      for (size_t i = 0; i < n3; i++) {
-        ds->cand[i] = ds->cur[i] - b->sol[i];
-      }
-      el_scatter_solution(b, ds->cand, X);
-      merit_t = local_step(b, ds->cand, X, ds->rot_cand, &slack_t);
+      merit_t = trial_step(b, &slack_t);
     }
     const double step = max_step(b, ds->cand, ds->cur);
     if (!isfinite(step)) {
-      return el_error_set(err,
-                          EL_ERR_NONFINITE,
-                          "the detail-preserving iteration produced non-finite positions; "
-                          "lower the detail strength or use detail none");
+      return nonfinite_error(err);
     }
     /* the step length the merit's parabola along this step asks for: phi(t) = merit + slope t
      * + c t^2 through phi(1) = merit_t; the next step is scaled by it (within a factor of 2 a
@@ -572,10 +587,7 @@ static ElStatus accelerated_alternation(
     const double *g = b->sol;
     const double step = max_step(b, g, ds->cur);
     if (!isfinite(step)) {
-      return el_error_set(err,
-                          EL_ERR_NONFINITE,
-                          "the detail-preserving iteration produced non-finite positions; "
-                          "lower the detail strength or use detail none");
+      return nonfinite_error(err);
     }
     if (step <= ds->stop_distance || count == ds->max_outer) {
       memcpy(ds->cur, g, sizeof(double) * 3 * n);
