@@ -17,11 +17,11 @@ import os
 import sys
 
 import bpy
-import bmesh
 import numpy as np
-from mathutils import Vector
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from elastica_testlib import grid_bar  # noqa: E402
 OUT = os.path.join(HERE, "data", "legacy_one_handle.blend")
 
 md_props = bpy.types.DiscreteElasticaModifier.bl_rna.properties
@@ -30,24 +30,9 @@ if "handles" in md_props or "handle_vertex_group" not in md_props:
     sys.exit(1)
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
-bm = bmesh.new()
-bmesh.ops.create_cube(bm, size=1.0)
-bmesh.ops.scale(bm, vec=Vector((1.0, 1.0, 4.0)), verts=bm.verts)
-for axis, n, length in ((0, 3, 1.0), (1, 3, 1.0), (2, 12, 4.0)):
-    for k in range(1, n):
-        co = Vector((0.0, 0.0, 0.0))
-        co[axis] = -length / 2 + length * k / n
-        no = Vector((0.0, 0.0, 0.0))
-        no[axis] = 1.0
-        geom = bm.verts[:] + bm.edges[:] + bm.faces[:]
-        bmesh.ops.bisect_plane(bm, geom=geom, plane_co=co, plane_no=no)
-bmesh.ops.triangulate(bm, faces=bm.faces[:])
-me = bpy.data.meshes.new("Bar")
-bm.to_mesh(me)
-bm.free()
-ob = bpy.data.objects.new("Bar", me)
-bpy.context.scene.collection.objects.link(ob)
-bpy.context.view_layer.objects.active = ob
+# The bar of 3 x 3 x 12 cells, 1 x 1 x 4 (164 vertices), from the tests' own builder.
+ob = grid_bar(name="Bar", nx=3, ny=3, nz=12, size=(1.0, 1.0, 4.0))
+me = ob.data
 z = [v.co.z for v in me.vertices]
 fixed = [i for i, c in enumerate(z) if c < -1.9]
 handle = [i for i, c in enumerate(z) if c > 1.9]
