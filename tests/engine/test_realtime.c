@@ -2,9 +2,10 @@
  * test_realtime.c - the per-frame path with threads on: deterministic and allocation-free.
  *
  * Mesh: the handle grid of handletest.h at 140 x 110 = 15400 vertices, 2 handles; each
- * handle's threshold for a parallel loop (ElThreads.parallel_min, EL_PARALLEL_MIN = 262144
- * iterations by default) is lowered to 1024 so that every per-vertex loop really runs
- * split over the threads.
+ * handle's thresholds for a parallel loop (ElThreads.parallel_min, EL_PARALLEL_MIN = 262144
+ * iterations by default, and combine_min, EL_COMBINE_PARALLEL_MIN: the fast path's
+ * combination, never split by default) are lowered to 1024 so that every per-vertex loop
+ * really runs split over the threads.
  * Asserted:
  *  1. determinism (the render-farm issue): bind and deform under OpenMP 1 and 2 threads
  *     and OpenBLAS 1 and 2 threads (set by this test as a caller would, through
@@ -60,6 +61,7 @@ static void run_setting(
   el_params_default(&p);
   ElBind *b = ht_bind(h, &p, "determinism");
   b->threads.parallel_min = 1024;
+  b->threads.combine_min = 1024;
   const size_t n3 = 3 * (size_t)h->m.num_verts;
   float *co = ht_floats(n3);
   for (size_t i = 0; i < n3; i++) {
@@ -126,6 +128,7 @@ static void test_no_alloc(const HtMesh *h)
   TM_STATUS(el_bind(&in, &p, &b, NULL), EL_OK);
   const long bind_calls = ac_stop();
   b->threads.parallel_min = 1024;
+  b->threads.combine_min = 1024;
   const char *preload = getenv("LD_PRELOAD");
   if (bind_calls <= 20) {
     TM_CHECK(preload != NULL && strstr(preload, "vgpreload") != NULL,

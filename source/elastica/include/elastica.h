@@ -410,7 +410,9 @@ static inline long long el_basis_count(int num_verts, int num_handles)
 /* Threads of this handle's per-vertex loops: 0 = OpenMP's default (all cores; the default),
  * 1 = none, n = at most n. The positions are the same bits for any value. A busy machine
  * (more runnable threads than cores) can make a parallel loop wait for a thread that is
- * not running: there 1 is faster. */
+ * not running: there 1 is faster. The fast path's combination of the basis runs on the
+ * calling thread whatever the value: it is bound by memory bandwidth, which one core fills
+ * (bench/README.md). */
 void el_bind_set_threads(ElBind *bind, int threads);
 
 /* Number of floats of the exported basis, 0 if the handle has none. */

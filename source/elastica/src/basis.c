@@ -17,7 +17,8 @@
  * double attached to a vertex (topology.c) that vertex's row. One uniform loop then
  * computes every vertex: X'_v = X_v + rows[v] . (M - I).
  *
- * The per-frame loops split the vertices statically over the OpenMP threads and every
+ * The per-frame loops split the vertices statically over the OpenMP threads (the
+ * combination only from EL_COMBINE_PARALLEL_MIN vertices: never by default) and every
  * vertex is computed by one thread in a fixed order, so the positions are bitwise the
  * same for any thread count. Nothing here allocates after bind.
  */
@@ -303,36 +304,97 @@ typedef struct CombineCtx {
 
 /* Four floats in one SIMD register (GCC / Clang vector extension): the combination of a
  * vertex is sum_q rows[v][q] * coef[q], a 3 x 4H matrix times a vector, done as 4H
- * broadcast multiply-adds on (x, y, z, 0). Every vertex is summed in the same order by
- * one thread, so the result does not depend on the split. */
+ * broadcast multiply-adds on (x, y, z, 0), summed in the order of q. Every vertex is summed
+ * in the same order by one thread, so the result does not depend on the split. */
 typedef float ElFloat4 __attribute__((vector_size(16)));
 
+static inline ElFloat4 float4_load(const float *p)
+{
+  ElFloat4 x;
+  memcpy(&x, p, sizeof(x));
+  return x;
+}
+
+/* The displacement of a vertex (stride = 4H >= 4; lane 3 is 0, as the coefficients' fourth
+ * row is). */
+static inline ElFloat4 vertex_displacement(const float *r, const float *coef, int stride)
+{
+  ElFloat4 acc = r[0] * float4_load(coef);
+  for (int q = 1; q < stride; q++) {
+    acc += r[q] * float4_load(coef + 4 * q);
+  }
+  return acc;
+}
+
+/* rest + d of vertex v into out, as three floats (the last vertex of a range: the fourth
+ * float belongs to the next vertex, which another thread may be writing). */
+static inline void vertex_store3(float *o, const float *x, ElFloat4 d)
+{
+  o[0] = x[0] + d[0];
+  o[1] = x[1] + d[1];
+  o[2] = x[2] + d[2];
+}
+
+/* One handle, the common case: its 4 coefficient columns stay in registers, and rest and
+ * output move as 16 bytes per vertex (x, y, z and the next vertex's x, which the next
+ * iteration overwrites: its lane is x + 0, as the coefficients' fourth row is 0; so not on a
+ * range's last vertex). Same lanes, same order as vertex_displacement: the same bits. This
+ * loop is what the fast path costs; written per lane with scalar stores it took about twice
+ * the time at 100k vertices. */
+static void combine_range_one(void *ctx, long lo, long hi)
+{
+  const CombineCtx *cx = ctx;
+  const float *rows = cx->bs->rows, *rest = cx->bs->rest, *coef = cx->bs->coef;
+  const ElFloat4 c0 = float4_load(coef), c1 = float4_load(coef + 4);
+  const ElFloat4 c2 = float4_load(coef + 8), c3 = float4_load(coef + 12);
+  float *out = cx->out;
+  long v = lo;
+  for (; v + 1 < hi; v++) {
+    const float *r = rows + 4 * (size_t)v;
+    ElFloat4 acc = r[0] * c0;
+    acc += r[1] * c1;
+    acc += r[2] * c2;
+    acc += r[3] * c3;
+    const ElFloat4 x = float4_load(rest + 3 * (size_t)v) + acc;
+    memcpy(out + 3 * (size_t)v, &x, sizeof(x));
+  }
+  if (v < hi) {
+    vertex_store3(out + 3 * (size_t)v,
+                  rest + 3 * (size_t)v,
+                  vertex_displacement(rows + 4 * (size_t)v, coef, 4));
+  }
+}
+
+/* Several handles: 4H columns per vertex, the same 16-byte moves. */
 static void combine_range(void *ctx, long lo, long hi)
 {
   const CombineCtx *cx = ctx;
   const int stride = 4 * cx->bs->num_handles;
   const float *rows = cx->bs->rows, *rest = cx->bs->rest, *coef = cx->bs->coef;
   float *out = cx->out;
-  for (long v = lo; v < hi; v++) {
-    const float *r = rows + (size_t)v * (size_t)stride;
-    ElFloat4 acc = {0.0f, 0.0f, 0.0f, 0.0f};
-    for (int q = 0; q < stride; q++) {
-      ElFloat4 c;
-      memcpy(&c, coef + 4 * q, sizeof(c));
-      acc += r[q] * c;
-    }
-    float *o = out + 3 * (size_t)v;
-    const float *x = rest + 3 * (size_t)v;
-    o[0] = x[0] + acc[0];
-    o[1] = x[1] + acc[1];
-    o[2] = x[2] + acc[2];
+  long v = lo;
+  for (; v + 1 < hi; v++) {
+    const ElFloat4 d = vertex_displacement(rows + (size_t)v * (size_t)stride, coef, stride);
+    const ElFloat4 x = float4_load(rest + 3 * (size_t)v) + d;
+    memcpy(out + 3 * (size_t)v, &x, sizeof(x));
+  }
+  if (v < hi) {
+    vertex_store3(out + 3 * (size_t)v,
+                  rest + 3 * (size_t)v,
+                  vertex_displacement(rows + (size_t)v * (size_t)stride, coef, stride));
   }
 }
 
 static void basis_combine(const ElBind *b, float *out)
 {
   CombineCtx cx = {&b->basis, out};
-  el_parallel_range(&b->threads, b->basis.num_verts, combine_range, &cx);
+  const ElRangeFn fn = b->basis.num_handles == 1 ? combine_range_one : combine_range;
+  if (b->basis.num_verts >= b->threads.combine_min) {
+    el_parallel_range(&b->threads, b->basis.num_verts, fn, &cx);
+  }
+  else {
+    fn(&cx, 0, b->basis.num_verts);
+  }
 }
 
 static ElStatus affine_check_args(const ElBind *b,

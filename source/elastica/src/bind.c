@@ -520,6 +520,7 @@ ElStatus el_bind_realize(ElBind *b, int *r_built, ElError *err)
   }
   g->threads.loop_threads = b->threads.loop_threads;
   g->threads.parallel_min = b->threads.parallel_min;
+  g->threads.combine_min = b->threads.combine_min;
   b->general = g;
   *r_built = 1;
   mesh_copy_free(&b->deferred_mesh);

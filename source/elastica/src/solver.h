@@ -16,6 +16,7 @@
 
 #include "internal.h"
 
+#include <limits.h>
 #include <suitesparse/umfpack.h>
 
 /* ---- threads.c: BLAS / OpenMP thread counts around CHOLMOD calls ------------------------ */
@@ -26,6 +27,7 @@ typedef struct ElThreads {
   int loop_threads;  /* el_bind_set_threads: 0 OpenMP's default, else at most this many */
   long parallel_min; /* loops shorter than this run on one thread (EL_PARALLEL_MIN; the
                         tests lower it to run the parallel split on small meshes) */
+  long combine_min;  /* the same for the fast path's combination (EL_COMBINE_PARALLEL_MIN) */
 } ElThreads;
 typedef struct ElThreadsSaved {
   int blas, omp; /* the counts before el_threads_pin (0: not known) */
@@ -37,10 +39,18 @@ typedef struct ElThreadsSaved {
 
 /* Per-vertex loops run in parallel only from this many iterations on. A parallel loop
  * waits for its slowest thread; on a busy machine (more runnable threads than cores) that
- * can be a scheduler time slice (milliseconds), while a 100k-vertex fast-path frame takes
- * 0.4 ms on one core. So meshes up to about 250k vertices stay on one thread, and 1M-vertex
- * ones (about 4 ms on one core) are split. The split never changes a result. */
+ * can be a scheduler time slice (milliseconds), while a pass over 100k vertices takes a
+ * fraction of a millisecond on one core. So meshes up to about 250k vertices stay on one
+ * thread, and 1M-vertex ones are split. The split never changes a result. */
 #define EL_PARALLEL_MIN 262144
+
+/* The fast path's combination (basis.c) stays on the calling thread at every size: it is
+ * bound by memory bandwidth, which one core fills here. In the patched Blender (2 cores,
+ * load 3.5-4) one thread took 2.25 ms a frame at 1M vertices, the numpy copy of the same
+ * bytes 2.28 ms; split over 2 threads, 6.3 ms (median; fastest 1.56 ms against one
+ * thread's 1.64 ms); at 400k 0.84 ms against 6.4 ms. The split gives the same bits; tests
+ * lower this to run it. */
+#define EL_COMBINE_PARALLEL_MIN LONG_MAX
 
 /* Runs fn(ctx, lo, hi) over a fixed split of [0, n): with T threads (n >= t->parallel_min,
  * OpenMP on, more than one thread allowed by t->loop_threads and OpenMP), thread i gets

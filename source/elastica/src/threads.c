@@ -41,6 +41,7 @@ void el_threads_init(ElThreads *t)
   }
   t->loop_threads = 0;
   t->parallel_min = EL_PARALLEL_MIN;
+  t->combine_min = EL_COMBINE_PARALLEL_MIN;
 }
 
 ElThreadsSaved el_threads_pin(const ElThreads *t, int count)
