@@ -979,6 +979,8 @@ struct DiscreteElasticaBindJob {
   ElBind *bind;
   ElError error;
   double seconds;
+  /** The stage of the last progress call: where a cancelled bind stopped. */
+  ElBindStage stage;
   /** The operator's progress function and its argument. */
   int (*progress)(void *user, float fraction);
   void *progress_user;
@@ -1073,9 +1075,10 @@ int MOD_discrete_elastica_bind_job_verts_num(const DiscreteElasticaBindJob *job)
   return job->verts_num;
 }
 
-static int bind_job_progress(void *user, ElBindStage UNUSED(stage), double fraction)
+static int bind_job_progress(void *user, ElBindStage stage, double fraction)
 {
   DiscreteElasticaBindJob *job = (DiscreteElasticaBindJob *)user;
+  job->stage = stage;
   return job->progress(job->progress_user, (float)fraction);
 }
 
@@ -1107,7 +1110,12 @@ bool MOD_discrete_elastica_bind_job_end(DiscreteElasticaBindJob *job,
                  job->seconds);
   }
   else if (job->error.status == EL_ERR_CANCELLED) {
-    BLI_strncpy(r_message, "Bind cancelled: the modifier is not bound", message_len);
+    static const char *stage_names[EL_BIND_STAGE_COUNT] = {
+        "topology", "operators", "ordering", "factorization", "basis"};
+    BLI_snprintf(r_message,
+                 message_len,
+                 "Bind cancelled (in its %s stage): the modifier is not bound",
+                 (unsigned int)job->stage < EL_BIND_STAGE_COUNT ? stage_names[job->stage] : "?");
   }
   else {
     BLI_snprintf(r_message, message_len, "Bind failed: %s", job->error.message);

@@ -5,13 +5,14 @@
   whole bind; no 3D view draws the plane, whose drawing by Xvfb's software rasterizer alone
   takes seconds), and the status bar shows the job's progress (a screenshot is kept);
 - Esc, pressed as a real key (XTest, what a user's key press sends), cancels it: the modifier
-  is unbound and its panel says the bind was cancelled;
+  is unbound and its panel says the bind was cancelled, naming the stage it stopped in;
 - Bind again, left to finish: the modifier is bound, evaluates without error and the handle
   follows its object.
 tests/blender/run.sh runs it with a window (no --background); docs/images/bind_job_progress.png is
 such a screenshot."""
 import ctypes
 import os
+import re
 import sys
 import time
 
@@ -120,6 +121,9 @@ def tick():
                 state["log"].append("cancelled %.2f s after Esc; longest timer gaps while "
                                     "binding: %s" % (now - state["t"], gaps_report(state["ticks"])))
                 check(not md.is_bound, "bound after cancel")
+                check(re.match(r"Bind cancelled \(in its (topology|operators|ordering|"
+                               r"factorization|basis) stage\)", md.error_message),
+                      "the message does not name the stage: %r" % md.error_message)
                 check(now - state["t"] < 5.0, "cancel took %.1f s" % (now - state["t"]))
                 check(max_gap(state["ticks"]) < 1.0,
                       "the window stopped for %.2f s during the bind" % max_gap(state["ticks"]))
