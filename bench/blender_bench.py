@@ -29,9 +29,11 @@ to that cost); and the modifier's own wall time per evaluation (its `last_evalua
 median over the same frames), which the frame-time difference measures too, with the noise of
 Blender's own cost (tens to hundreds of ms at 400k-1M) in it. Also: a plain copy (numpy, so memcpy) of the
 bytes the fast path streams (its basis, the input and output positions), median of 21, its
-physical floor; and the engine's own deform of the same bar and motion with float positions
-(`elastica deform --float --frames 8`, its median), the general path's reference. Ratios are
-taken within the same run. The two modifiers are not the same mathematics (Laplacian Deform: a
+physical floor, right after the fast path's frames; and the engine's own deform of the same
+bar and motion with float positions (`elastica deform --float --frames 8`, its median), the
+general path's reference, right after Discrete Elastica's case (before Laplacian Deform's,
+which takes minutes at 400k-1M: the load of a shared machine changes within minutes; the
+1-minute load average at both is printed). Ratios are taken within the same run. The two modifiers are not the same mathematics (Laplacian Deform: a
 least-squares membrane with rotated Laplacian coordinates; Discrete Elastica: the bending
 energy, exact at the constraints): this compares what an artist pays per frame and per bind.
 Sanity checks (they fail the run): no NaN, every case moves the free vertices, the handle and
@@ -297,6 +299,10 @@ def run_elastica(verts, tris, frames, kind="elastica"):
                          % r["fast_vs_general"])
     r["fast_base"], _ = modifier_off_frames(scene, md, frames, frames, 4)
     r["fast_net"] = max(r["fast_frame"] - r["fast_base"], 0.0)
+    # The copy floor right after the fast path's frames, under the same load.
+    r["copy_bytes"] = copy_bytes(len(verts))
+    r["memcpy"] = memcpy_floor(r["copy_bytes"])
+    r["load"] = load_average()
     return r
 
 
@@ -312,6 +318,17 @@ def run_laplacian(verts, tris, frames):
     r["moved"] = check_moved("laplacian", out, inp)
     r["net"] = max(r["frame"] - r["base"], 0.0)
     return r
+
+
+def copy_bytes(nverts):
+    """The bytes the fast path streams with one handle: its basis (header and 4 floats a
+    vertex), the input and output positions."""
+    return 4 * (8 + 4 * nverts) + 2 * 12 * nverts
+
+
+def load_average():
+    with open("/proc/loadavg") as f:
+        return float(f.read().split()[0])
 
 
 def memcpy_floor(nbytes, reps=21):
@@ -363,14 +380,15 @@ def main():
                            run_elastica(verts, tris, opts["frames"], kind))
                 print("blender_bench: %d vertices, %s: %r" % (len(verts), kind, r[kind]),
                       file=sys.stderr, flush=True)
-            print("blender_bench: %d vertices, engine deform and memcpy" % len(verts),
-                  file=sys.stderr, flush=True)
-            r["engine"] = engine_deform(path)
-            print("blender_bench: %d vertices, engine deform %.6f s" % (len(verts), r["engine"]),
-                  file=sys.stderr, flush=True)
-            basis_bytes = 4 * (8 + 4 * len(verts))
-            r["copy_bytes"] = basis_bytes + 2 * 12 * len(verts)
-            r["memcpy"] = memcpy_floor(r["copy_bytes"])
+                if kind == "elastica":
+                    # The engine's own deform next, close in time to the general path's frames
+                    # (the machine's load can change within minutes).
+                    r["engine"] = engine_deform(path)
+                    r["engine_load"] = load_average()
+                    print("blender_bench: %d vertices, engine deform %.6f s"
+                          % (len(verts), r["engine"]), file=sys.stderr, flush=True)
+            r["copy_bytes"] = r["elastica"]["copy_bytes"]
+            r["memcpy"] = r["elastica"]["memcpy"]
             rows.append((len(verts), r))
             print(format_rows(rows, opts), file=sys.stderr, flush=True)
     text = format_rows(rows, opts)
@@ -416,6 +434,10 @@ def format_rows(rows, opts):
             1e3 * r["elastica"]["frame"], 1e3 * r["elastica"]["base"],
             (", LD %.1f / %.1f" % (1e3 * r["laplacian"]["frame"], 1e3 * r["laplacian"]["base"]))
             if "laplacian" in r else "") for n, r in rows) + "."]
+    lines += ["", "Load average (1 min) after Discrete Elastica's frames and the copy / after "
+              "the engine's deform: " + "; ".join(
+                  "%d: %.2f / %.2f" % (n, r["elastica"]["load"], r["engine_load"])
+                  for n, r in rows) + "."]
     if opts["detail"]:
         lines += ["", "| vertices | ARAP bind | ARAP frame, 10 iterations (net) | linear frame (net) "
                   "| ARAP / linear (net) |", "|---:|---:|---:|---:|---:|"]

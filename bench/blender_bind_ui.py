@@ -45,11 +45,13 @@ STAGES = [("topology", 0.0, 0.03), ("operators", 0.03, 0.13), ("ordering", 0.13,
           ("factorization", 0.55, 0.95), ("basis", 0.95, 1.0)]
 # When to press Esc for each case: (the bar's fill to wait for, as read from the screen, or
 # None; seconds to wait after the Bind or after that fill was first seen). The reading is a
-# little below the fraction drawn (0.54 at the factorization's 55 %, 0.90-0.94 at the basis's
-# 95 %); the factorization reports nothing between its start and its end.
+# little below the fraction drawn: 0.54 at the factorization's start (55 %), 0.90 at the end
+# of its numeric factorization (91 %, then the condition estimate and a warm-up solve), 0.94
+# at the basis's start (95 %); nothing is reported during the numeric factorization.
 CANCELS = {"topology": (None, 0.3), "operators": (0.05, 0.0), "ordering-early": (0.15, 0.0),
            "ordering-mid": (0.30, 0.0), "ordering-late": (0.45, 0.0),
-           "factorization": (0.53, 2.0), "basis": (0.88, 0.0)}
+           "factorization": (0.53, 2.0), "factorization-end": (0.88, 0.0),
+           "basis": (0.93, 0.0)}
 
 
 def parse_args():
@@ -78,12 +80,12 @@ PROGRESS_LOG = os.path.join(OUT_DIR, "blender_bind_ui_progress.txt")
 
 
 def stage_of(f):
-    """The stage of a fill read from the screen (nothing is drawn between the
-    factorization's 55 % and the basis's 95 %, so anything above 0.75 is the basis)."""
+    """The stage of a fill read from the screen (between the factorization's 55 % and the
+    basis's 95 % only its end's 91 % is drawn)."""
     if f is None:
         return "topology (no fill drawn)"
     if f > 0.75:
-        return "basis"
+        return "basis" if f >= 0.925 else "factorization (its end)"
     for name, lo, hi in STAGES:
         if f < hi - 0.01:
             return name
@@ -196,6 +198,7 @@ class Run:
         self.esc_t = None
         self.esc_f = None
         self.reached = None
+        self.gap = 0.0
 
 
 R = Run()
@@ -217,10 +220,12 @@ def report():
                 r["load0"], open("/proc/loadavg").read().split()[0]), ""]
     g = r["full_gaps"]
     lines.append("- Bind to the end: %.1f s from Bind to bound (the operator returned after "
-                 "%.2f s: it collects the input and pushes an undo step); longest gaps between "
-                 "the 50 ms timer's runs while the job ran: %s; %d timer runs."
-                 % (r["full_s"], r["op_s"], ", ".join("%.3f s at +%.1f s" % x for x in g[:4]),
-                    r["full_ticks"]))
+                 "%.2f s: it collects the input and pushes an undo step; the timer's first run "
+                 "came %.2f s after that: the depsgraph update the operator asked for); "
+                 "longest gaps between the 50 ms timer's runs after that while the job ran: "
+                 "%s; %d timer runs."
+                 % (r["full_s"], r["op_s"], r["first_tick"],
+                    ", ".join("%.3f s at +%.1f s" % x for x in g[:4]), r["full_ticks"]))
     lines.append("- Progress bar (read from the screen every 0.1 s): %d samples, %d distinct "
                  "fill fractions, from %s to %s, non-decreasing: %s; the drawn strip changed "
                  "%d times, longest time without a change %.2f s (at %s)."
@@ -228,7 +233,7 @@ def report():
                     r["changes"], r["still_s"], r["still_at"]))
     lines.append("")
     lines.append("| case | bar at Esc (read) | stage at Esc (from the bar) | stopped in (message) "
-                 "| Esc after Bind (s) | cancelled after Esc (s) | longest timer gap (s) |")
+                 "| Esc after Bind (s) | cancelled after Esc (s) | longest timer gap before Esc (s) |")
     lines.append("|---|---:|---|---|---:|---:|---:|")
     for c in r["cancels"]:
         lines.append("| %s | %s | %s | %s | %.2f | %.2f | %.3f |"
@@ -270,7 +275,8 @@ def tick():
             if md.is_bound:
                 r = R.results
                 r["full_s"] = now - R.t
-                r["full_gaps"] = gaps(R.ticks)
+                r["first_tick"] = R.ticks[1] - R.ticks[0] if len(R.ticks) > 1 else 0.0
+                r["full_gaps"] = gaps(R.ticks[1:])
                 r["full_ticks"] = len(R.ticks)
                 smp = progress_samples(R.t, now)
                 fr = [f for _, f, _ in smp if f is not None]
@@ -322,12 +328,15 @@ def tick():
                 R.results["cancels"].append({"case": R.case, "stage": "bound before Esc",
                                              "f": None, "stopped": "-", "esc_after": now - R.t,
                                              "latency": float("nan"),
-                                             "gap": gaps(R.ticks)[0][0]})
+                                             "gap": gaps(R.ticks[1:])[0][0]})
                 R.state = "next_case"
                 return TICK
             if (want is None or R.reached is not None) and since >= extra:
                 R.esc_f = f
                 R.esc_t = time.perf_counter()
+                # The window's gaps while the job ran, before Esc (after it, this timer's own
+                # view_layer.update() evaluates the unbound 1M mesh once the job has ended).
+                R.gap = gaps(R.ticks[1:])[0][0] if len(R.ticks) > 2 else 0.0
                 press_escape()
                 R.state = "cancelling"
             elif now - R.t > 600.0:
@@ -340,16 +349,14 @@ def tick():
                 m = re.search(r"in its (\w+) stage", md.error_message)
                 c = {"case": R.case, "stage": stage_of(R.esc_f), "f": R.esc_f,
                      "stopped": m.group(1) if m else "?",
-                     "esc_after": R.esc_t - R.t, "latency": now - R.esc_t,
-                     "gap": gaps(R.ticks)[0][0] if len(R.ticks) > 1 else 0.0}
+                     "esc_after": R.esc_t - R.t, "latency": now - R.esc_t, "gap": R.gap}
                 R.results["cancels"].append(c)
                 print("blender_bind_ui: %r" % c, flush=True)
                 R.state = "next_case"
             elif md.is_bound:
                 c = {"case": R.case, "stage": stage_of(R.esc_f) + ", bound anyway", "f": R.esc_f,
                      "stopped": "-",
-                     "esc_after": R.esc_t - R.t, "latency": float("nan"),
-                     "gap": gaps(R.ticks)[0][0]}
+                     "esc_after": R.esc_t - R.t, "latency": float("nan"), "gap": R.gap}
                 R.results["cancels"].append(c)
                 R.state = "next_case"
             elif now - R.esc_t > 120.0:
