@@ -46,6 +46,10 @@ target_compile_options(elastica_engine PRIVATE ${ELASTICA_WARNINGS})
 # No contraction of a * b + c into FMA: the same source gives the same bits whatever the
 # target's instruction set (deterministic evaluation).
 target_compile_options(elastica_engine PRIVATE -ffp-contract=off)
+# supernodal.c's loops over a supernode's rows are vectorized at -O3 (GCC's -O2 does not);
+# vectorized across rows, each row's operations keep their order, so the bits are the same.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/source/elastica/src/supernodal.c
+  PROPERTIES COMPILE_OPTIONS -O3)
 target_link_libraries(elastica_engine PUBLIC ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY}
   ${SUITESPARSECONFIG_LIBRARY} ${MATH_LIBRARY} OpenMP::OpenMP_C ${CMAKE_DL_LIBS})
 

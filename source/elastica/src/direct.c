@@ -22,7 +22,8 @@
  * the same on every machine. Progress (stage ORDERING) is reported between the orderings
  * and between the dissection's METIS calls.
  *
- * Solves: CHOLMOD solves the three coordinates at once (n x 3 dense right-hand side) with
+ * Solves: the three coordinates at once (n x 3 dense right-hand side): with a supernodal
+ * factor by supernodal.c's plain loops (workspaces allocated here), otherwise by
  * cholmod_l_solve2 and the X/Y/E workspaces allocated by the warm-up solve done here, so
  * later solves allocate nothing; UMFPACK solves one column at a time with umfpack_dl_wsolve
  * and the preallocated Wi (n) and W (5 n, iterative refinement) arrays.
@@ -59,6 +60,7 @@ void el_direct_free(ElDirect *d, cholmod_common *cc)
   if (d->numeric) {
     umfpack_dl_free_numeric(&d->numeric);
   }
+  el_supernodal_free(&d->super);
   free(d->Wi);
   free(d->W);
   memset(d, 0, sizeof(*d));
@@ -244,6 +246,12 @@ static ElStatus direct_cholmod(ElDirect *d,
     return el_cholmod_error(
         cc, err, "allocating the solve workspace for %lld unknowns x 3 coordinates", d->n);
   }
+  if (el_supernodal_applies(d->L) && !el_supernodal_init(&d->super, d->L)) {
+    return el_error_set(err,
+                        EL_ERR_NO_MEMORY,
+                        "out of memory allocating the solve workspace for %lld unknowns",
+                        d->n);
+  }
   return EL_OK;
 }
 
@@ -347,6 +355,10 @@ ElStatus el_direct_solve(
 {
   const size_t n = (size_t)d->n;
   if (n == 0) {
+    return EL_OK;
+  }
+  if (d->kind == EL_DIRECT_CHOLMOD && d->super.L != NULL) {
+    el_supernodal_solve3(&d->super, rhs, sol);
     return EL_OK;
   }
   if (d->kind == EL_DIRECT_CHOLMOD) {

@@ -179,6 +179,28 @@ int el_dissect_order(const cholmod_sparse *M,
 
 /* ---- direct.c: factor once, solve without allocation ---------------------------------- */
 
+/* ---- supernodal.c: the three-coordinate solve with a supernodal CHOLMOD LL^T factor ---- */
+
+/* Columns handled together in the updates below a supernode's diagonal block (the rows'
+ * values are loaded and stored once per group instead of once per column). */
+#define EL_SUPERNODAL_GROUP 4
+
+typedef struct ElSupernodal {
+  const cholmod_factor *L; /* borrowed; NULL when not set up */
+  double *work;            /* 3 n: P b, coordinates interleaved */
+  double *gather;          /* 3 x stride: one supernode's rows, per coordinate */
+  size_t stride;           /* the most rows of a supernode */
+} ElSupernodal;
+
+/* 1 if L is a supernodal, real, double LL^T factor with a permutation. */
+int el_supernodal_applies(const cholmod_factor *L);
+/* Allocates the workspaces for L (which must outlive s); 0 when out of memory. */
+int el_supernodal_init(ElSupernodal *s, const cholmod_factor *L);
+void el_supernodal_free(ElSupernodal *s);
+/* x = A^-1 b for the n x 3 column-major b (A = L L^T with L's permutation); allocates
+ * nothing. b and x may be the same array. */
+void el_supernodal_solve3(ElSupernodal *s, const double *b, double *x);
+
 typedef enum ElDirectKind {
   EL_DIRECT_NONE = 0,
   EL_DIRECT_CHOLMOD,
@@ -192,6 +214,7 @@ typedef struct ElDirect {
   /* CHOLMOD */
   cholmod_factor *L;
   cholmod_dense *B, *X, *Y, *E; /* n x 3 rhs, solution and solve2 workspaces */
+  ElSupernodal super;           /* the per-deform solve with a supernodal factor */
   /* UMFPACK */
   void *numeric;
   double control[UMFPACK_CONTROL];
