@@ -11,6 +11,8 @@
  *  2. its residual |A x - b| is at most 1e-13 |A| |x| (infinity norms);
  *  3. b = A x0 for a known x0 gives x0 back to 1e-10 relative;
  *  4. the right-hand side and the solution may be the same array (same bits);
+ *  4b. the elimination tree splits into two ranges below its top, and the solve on two
+ *     threads gives the same bits as on one;
  *  5. a simplicial factor (CHOLMOD told so before the factorization) does not take the
  *     path and is solved by CHOLMOD, with the same checks.
  */
@@ -188,6 +190,23 @@ static void check_grid(int k, int squared, int expect_super)
   memcpy(same, b, sizeof(double) * 3 * n);
   TM_STATUS(el_direct_solve(&d, same, same, &cc, &err), EL_OK);
   TM_CHECK(memcmp(same, x, sizeof(double) * 3 * n) == 0, "in place: not the same bits");
+  if (expect_super) {
+    TM_CHECK(d.super.b_end > 0 && d.super.a_end > 0 && d.super.a_end < d.super.b_end,
+             "no split of the elimination tree (a_end %zu, b_end %zu of %zu)",
+             d.super.a_end,
+             d.super.b_end,
+             (size_t)d.L->nsuper);
+    ElThreads two;
+    el_threads_init(&two);
+    two.loop_threads = 2;
+    two.parallel_min = 0;
+    el_supernodal_solve3(&d.super, &two, b, same);
+    TM_CHECK(memcmp(same, x, sizeof(double) * 3 * n) == 0, "two threads: not the same bits");
+    printf("  split: ranges of %zu and %zu supernodes below a top of %zu\n",
+           d.super.a_end,
+           d.super.b_end - d.super.a_end,
+           (size_t)d.L->nsuper - d.super.b_end);
+  }
   printf("  max |x - cholmod| %.3g (of %.3g), residual %.3g, known-solution error %.3g\n",
          diff,
          scale,

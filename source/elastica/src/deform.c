@@ -60,6 +60,11 @@ ElStatus el_bind_solve(
   if (b->sys.n == 0) {
     return EL_OK;
   }
+  if (b->use_direct && b->direct.super.L != NULL) {
+    /* supernodal.c: its own two threads, no BLAS */
+    el_supernodal_solve3(&b->direct.super, &b->threads, rhs, sol);
+    return EL_OK;
+  }
   if (b->use_direct) {
     /* CHOLMOD / UMFPACK with the fixed thread count (threads.c), restored after */
     const ElThreadsSaved saved = el_threads_pin(&b->threads, EL_CHOLMOD_THREADS);

@@ -358,7 +358,7 @@ ElStatus el_direct_solve(
     return EL_OK;
   }
   if (d->kind == EL_DIRECT_CHOLMOD && d->super.L != NULL) {
-    el_supernodal_solve3(&d->super, rhs, sol);
+    el_supernodal_solve3(&d->super, NULL, rhs, sol);
     return EL_OK;
   }
   if (d->kind == EL_DIRECT_CHOLMOD) {

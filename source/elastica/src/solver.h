@@ -188,8 +188,14 @@ int el_dissect_order(const cholmod_sparse *M,
 typedef struct ElSupernodal {
   const cholmod_factor *L; /* borrowed; NULL when not set up */
   double *work;            /* 3 n: P b, coordinates interleaved */
-  double *gather;          /* 3 x stride: one supernode's rows, per coordinate */
+  double *gather;          /* 2 x 3 x stride: one supernode's rows, per coordinate, per range */
   size_t stride;           /* the most rows of a supernode */
+  /* The two independent ranges of supernodes [0, a_end) and [a_end, b_end) below the top
+   * [b_end, nsuper), whose first column is top_col (b_end = 0: no split); their forward
+   * updates of the top's rows (2 x 3 x (n - top_col)); the ranges' work (values stored). */
+  size_t a_end, b_end, top_col;
+  double *top_update;
+  double range_work;
 } ElSupernodal;
 
 /* 1 if L is a supernodal, real, double LL^T factor with a permutation. */
@@ -197,9 +203,10 @@ int el_supernodal_applies(const cholmod_factor *L);
 /* Allocates the workspaces for L (which must outlive s); 0 when out of memory. */
 int el_supernodal_init(ElSupernodal *s, const cholmod_factor *L);
 void el_supernodal_free(ElSupernodal *s);
-/* x = A^-1 b for the n x 3 column-major b (A = L L^T with L's permutation); allocates
- * nothing. b and x may be the same array. */
-void el_supernodal_solve3(ElSupernodal *s, const double *b, double *x);
+/* x = A^-1 b for the n x 3 column-major b (A = L L^T with L's permutation), the two ranges
+ * on two threads where threads allow it (threads NULL: one thread; the bits are the same);
+ * allocates nothing. b and x may be the same array. */
+void el_supernodal_solve3(ElSupernodal *s, const ElThreads *threads, const double *b, double *x);
 
 typedef enum ElDirectKind {
   EL_DIRECT_NONE = 0,

@@ -15,9 +15,19 @@
  *   backward, in reverse: the rows below gathered once, then each column's value from its
  *     dot products with the triangle and g, last column first.
  * The three coordinates of an unknown sit next to each other in the work vector (P b,
- * interleaved), so a gathered row is one cache line. The order of the operations is fixed
- * by the factor, so the result is the same on every machine and thread count; it differs
- * from cholmod_l_solve2's only by rounding (test_supernodal compares the two).
+ * interleaved), so a gathered row is one cache line.
+ *
+ * Two threads: below the top of the supernodal elimination tree (the chain of supernodes
+ * from the root down to the first with several children: with a nested-dissection order,
+ * the top separator) the children's subtrees are independent. Their supernodes are
+ * contiguous in CHOLMOD's postorder, so the children, in order, are cut into two ranges of
+ * about equal work (values stored), A and B. Forward, A and B run side by side; their
+ * updates of rows of the top go into a private array per range (starting at 0), added to the
+ * top's rows afterwards, A's then B's; then the top runs. Backward, the top runs first, then
+ * A and B side by side (a supernode reads only the rows of its ancestors and writes only its
+ * own columns). The split and every operation's order depend on the factor alone, so the
+ * result is the same bits on one thread or two, on every machine; it differs from
+ * cholmod_l_solve2's only by rounding (test_supernodal compares the two).
  */
 #include "solver.h"
 
@@ -28,6 +38,102 @@ int el_supernodal_applies(const cholmod_factor *L)
 {
   return L != NULL && L->is_super && L->is_ll && L->xtype == CHOLMOD_REAL &&
          L->dtype == CHOLMOD_DOUBLE && L->Perm != NULL && L->nsuper > 0;
+}
+
+/* Work of supernode k: the values it stores. */
+static double supernode_work(const cholmod_factor *L, size_t k)
+{
+  const SuiteSparse_long *Super = L->super, *Pi = L->pi;
+  return (double)(Pi[k + 1] - Pi[k]) * (double)(Super[k + 1] - Super[k]);
+}
+
+/* The split into ranges A = [0, a_end), B = [a_end, b_end) and the top [b_end, nsuper); no
+ * split (b_end = 0, everything in the top) when the tree has no node with several children
+ * or its subtrees are not contiguous. Allocates and frees its own scratch; 0 when out of
+ * memory. */
+static int find_split(ElSupernodal *s, const cholmod_factor *L)
+{
+  const size_t ns = L->nsuper;
+  const SuiteSparse_long *Super = L->super, *Pi = L->pi, *Ls = L->s;
+  long *parent = malloc(sizeof(long) * ns), *first = malloc(sizeof(long) * ns);
+  long *col_super = malloc(sizeof(long) * (L->n > 0 ? L->n : 1));
+  double *work = malloc(sizeof(double) * ns);
+  long *children = malloc(sizeof(long) * (ns + 1));
+  if (!parent || !first || !col_super || !work || !children) {
+    free(parent), free(first), free(col_super), free(work), free(children);
+    return 0;
+  }
+  for (size_t k = 0; k < ns; k++) {
+    for (SuiteSparse_long c = Super[k]; c < Super[k + 1]; c++) {
+      col_super[c] = (long)k;
+    }
+  }
+  int contiguous = 1;
+  for (size_t k = 0; k < ns; k++) {
+    first[k] = (long)k;
+    work[k] = supernode_work(L, k);
+  }
+  for (size_t k = 0; k < ns; k++) {
+    const SuiteSparse_long nscol = Super[k + 1] - Super[k], nsrow = Pi[k + 1] - Pi[k];
+    parent[k] = nsrow > nscol ? col_super[Ls[Pi[k] + nscol]] : -1;
+    if (parent[k] >= 0) {
+      const long p = parent[k];
+      if (p <= (long)k) {
+        contiguous = 0;
+        break;
+      }
+      work[p] += work[k];
+      first[p] = first[k] < first[p] ? first[k] : first[p];
+    }
+  }
+  /* postorder: every subtree [first[k], k] holds exactly its own supernodes, i.e. a child's
+   * subtree ends right before the next child's starts (checked per parent below) */
+  long node = -1; /* -1: the forest's virtual root */
+  size_t m = 0;
+  while (contiguous) {
+    m = 0;
+    long expect = node < 0 ? 0 : first[node];
+    for (size_t k = (size_t)(node < 0 ? 0 : first[node]); k < (size_t)(node < 0 ? (long)ns : node);
+         k++) {
+      if (parent[k] == node) {
+        if (first[k] != expect) {
+          contiguous = 0;
+        }
+        expect = (long)k + 1;
+        children[m++] = (long)k;
+      }
+    }
+    if (node < 0 ? expect != (long)ns : expect != node) {
+      contiguous = 0;
+    }
+    if (m != 1) {
+      break;
+    }
+    node = children[0];
+  }
+  s->a_end = s->b_end = 0;
+  if (contiguous && m >= 2) {
+    double total = 0.0;
+    for (size_t c = 0; c < m; c++) {
+      total += work[children[c]];
+    }
+    double acc = 0.0, best = -1.0;
+    size_t cut = 1;
+    for (size_t c = 0; c + 1 < m; c++) {
+      acc += work[children[c]];
+      const double imbalance = acc > total - acc ? acc : total - acc;
+      if (best < 0.0 || imbalance < best) {
+        best = imbalance;
+        cut = c + 1;
+      }
+    }
+    s->a_end = (size_t)children[cut - 1] + 1;
+    s->b_end = (size_t)children[m - 1] + 1;
+    s->top_col = (size_t)(s->b_end < ns ? Super[s->b_end] : (SuiteSparse_long)L->n);
+    s->range_work = total;
+  }
+  free(parent), free(first), free(col_super), free(work), free(children);
+  return 1;
 }
 
 int el_supernodal_init(ElSupernodal *s, const cholmod_factor *L)
@@ -41,10 +147,15 @@ int el_supernodal_init(ElSupernodal *s, const cholmod_factor *L)
       rows = nsrow;
     }
   }
+  if (!find_split(s, L)) {
+    return 0;
+  }
+  const size_t ntop = s->b_end > 0 ? L->n - s->top_col : 0;
   s->work = malloc(sizeof(double) * 3 * (L->n > 0 ? L->n : 1));
-  s->gather = malloc(sizeof(double) * 3 * rows);
+  s->gather = malloc(sizeof(double) * 3 * rows * 2);
+  s->top_update = malloc(sizeof(double) * 3 * (ntop > 0 ? ntop : 1) * 2);
   s->stride = rows;
-  if (s->work == NULL || s->gather == NULL) {
+  if (s->work == NULL || s->gather == NULL || s->top_update == NULL) {
     el_supernodal_free(s);
     return 0;
   }
@@ -56,19 +167,23 @@ void el_supernodal_free(ElSupernodal *s)
 {
   free(s->work);
   free(s->gather);
+  free(s->top_update);
   memset(s, 0, sizeof(*s));
 }
 
 /* The supernode's rows of w gathered into loc (three coordinates, each nsrow contiguous
- * values: loc + c * stride). */
+ * values: loc + c * stride); rows from top_col on are read from top (row top_col first)
+ * instead: a range's private updates of the top's rows. */
 static void gather_rows(const double *w,
                         const SuiteSparse_long *rows,
                         SuiteSparse_long nsrow,
                         double *loc,
-                        size_t stride)
+                        size_t stride,
+                        SuiteSparse_long top_col,
+                        const double *top)
 {
   for (SuiteSparse_long i = 0; i < nsrow; i++) {
-    const double *wr = w + 3 * rows[i];
+    const double *wr = rows[i] < top_col ? w + 3 * rows[i] : top + 3 * (rows[i] - top_col);
     loc[i] = wr[0];
     loc[stride + (size_t)i] = wr[1];
     loc[2 * stride + (size_t)i] = wr[2];
@@ -79,30 +194,39 @@ static void scatter_rows(double *w,
                          const SuiteSparse_long *rows,
                          SuiteSparse_long nsrow,
                          const double *loc,
-                         size_t stride)
+                         size_t stride,
+                         SuiteSparse_long top_col,
+                         double *top)
 {
   for (SuiteSparse_long i = 0; i < nsrow; i++) {
-    double *wr = w + 3 * rows[i];
+    double *wr = rows[i] < top_col ? w + 3 * rows[i] : top + 3 * (rows[i] - top_col);
     wr[0] = loc[i];
     wr[1] = loc[stride + (size_t)i];
     wr[2] = loc[2 * stride + (size_t)i];
   }
 }
 
-/* L y = w in place: supernodes in order. Per supernode, for each group of columns: the
- * group's triangle solved, then every row below the group updated by the group's columns
- * (subtracted one column after another, so the rounding is that of the column-by-column
- * solve). */
-static void forward(const cholmod_factor *L, double *w, double *loc, size_t stride)
+/* L y = w in place for the supernodes [lo, hi), in order (rows from top_col on: top). Per
+ * supernode, for each group of columns: the group's triangle solved, then every row below
+ * the group updated by the group's columns (subtracted one column after another, so the
+ * rounding is that of the column-by-column solve). */
+static void forward(const cholmod_factor *L,
+                    size_t lo,
+                    size_t hi,
+                    double *w,
+                    double *loc,
+                    size_t stride,
+                    SuiteSparse_long top_col,
+                    double *top)
 {
   const SuiteSparse_long *Super = L->super, *Pi = L->pi, *Px = L->px, *Ls = L->s;
   const double *Lall = L->x;
   double *l0 = loc, *l1 = loc + stride, *l2 = loc + 2 * stride;
-  for (size_t k = 0; k < L->nsuper; k++) {
+  for (size_t k = lo; k < hi; k++) {
     const SuiteSparse_long nscol = Super[k + 1] - Super[k], nsrow = Pi[k + 1] - Pi[k];
     const SuiteSparse_long *rows = Ls + Pi[k];
     const double *Lx = Lall + Px[k]; /* nsrow x nscol, column-major */
-    gather_rows(w, rows, nsrow, loc, stride);
+    gather_rows(w, rows, nsrow, loc, stride, top_col, top);
     for (SuiteSparse_long j = 0; j < nscol; j += EL_SUPERNODAL_GROUP) {
       const SuiteSparse_long jb = nscol - j < EL_SUPERNODAL_GROUP ? nscol - j :
                                                                     EL_SUPERNODAL_GROUP;
@@ -140,22 +264,25 @@ static void forward(const cholmod_factor *L, double *w, double *loc, size_t stri
         l2[i] = t2;
       }
     }
-    scatter_rows(w, rows, nsrow, loc, stride);
+    scatter_rows(w, rows, nsrow, loc, stride, top_col, top);
   }
 }
 
-/* L^T x = w in place: supernodes in reverse order, and in each the groups of columns last
- * first: the group's dot products with the rows below it, then the group's triangle. */
-static void backward(const cholmod_factor *L, double *w, double *loc, size_t stride)
+/* L^T x = w in place for the supernodes [lo, hi), in reverse order, and in each the groups
+ * of columns last first: the group's dot products with the rows below it, then the group's
+ * triangle. Reads the rows of later supernodes, writes only its own columns. */
+static void backward(
+    const cholmod_factor *L, size_t lo, size_t hi, double *w, double *loc, size_t stride)
 {
   const SuiteSparse_long *Super = L->super, *Pi = L->pi, *Px = L->px, *Ls = L->s;
   const double *Lall = L->x;
+  const SuiteSparse_long none = (SuiteSparse_long)L->n;
   double *l0 = loc, *l1 = loc + stride, *l2 = loc + 2 * stride;
-  for (size_t k = L->nsuper; k-- > 0;) {
+  for (size_t k = hi; k-- > lo;) {
     const SuiteSparse_long nscol = Super[k + 1] - Super[k], nsrow = Pi[k + 1] - Pi[k];
     const SuiteSparse_long *rows = Ls + Pi[k];
     const double *Lx = Lall + Px[k];
-    gather_rows(w, rows, nsrow, loc, stride);
+    gather_rows(w, rows, nsrow, loc, stride, none, NULL);
     const SuiteSparse_long last = (nscol - 1) / EL_SUPERNODAL_GROUP * EL_SUPERNODAL_GROUP;
     for (SuiteSparse_long j = last; j >= 0; j -= EL_SUPERNODAL_GROUP) {
       const SuiteSparse_long jb = nscol - j < EL_SUPERNODAL_GROUP ? nscol - j :
@@ -187,15 +314,61 @@ static void backward(const cholmod_factor *L, double *w, double *loc, size_t str
         l2[j + q] = t2 / d;
       }
     }
-    scatter_rows(w, rows, nscol, loc, stride);
+    scatter_rows(w, rows, nscol, loc, stride, none, NULL);
   }
 }
 
-void el_supernodal_solve3(ElSupernodal *s, const double *b, double *x)
+typedef struct RangeTask {
+  ElSupernodal *s;
+  int backward;
+} RangeTask;
+
+/* Task 0 runs range A, task 1 range B, each with its own gather buffer and top updates. */
+static void range_task(void *ctx, long lo, long hi)
+{
+  const RangeTask *t = ctx;
+  ElSupernodal *s = t->s;
+  const cholmod_factor *L = s->L;
+  const size_t ntop = L->n - s->top_col;
+  for (long i = lo; i < hi; i++) {
+    const size_t first = i == 0 ? 0 : s->a_end, end = i == 0 ? s->a_end : s->b_end;
+    double *loc = s->gather + (size_t)i * 3 * s->stride;
+    if (t->backward) {
+      backward(L, first, end, s->work, loc, s->stride);
+    }
+    else {
+      forward(L,
+              first,
+              end,
+              s->work,
+              loc,
+              s->stride,
+              (SuiteSparse_long)s->top_col,
+              s->top_update + (size_t)i * 3 * ntop);
+    }
+  }
+}
+
+/* Runs both tasks, on two threads when the ranges are large enough (threads may be NULL:
+ * one thread). */
+static void run_ranges(ElSupernodal *s, const ElThreads *threads, int back)
+{
+  RangeTask t = {s, back};
+  const long weight = (long)(s->range_work / 2.0);
+  if (threads != NULL) {
+    el_parallel_range_weighted(threads, 2, weight, range_task, &t);
+  }
+  else {
+    range_task(&t, 0, 2);
+  }
+}
+
+void el_supernodal_solve3(ElSupernodal *s, const ElThreads *threads, const double *b, double *x)
 {
   const cholmod_factor *L = s->L;
-  const size_t n = L->n;
+  const size_t n = L->n, ns = L->nsuper;
   const SuiteSparse_long *Perm = L->Perm;
+  const SuiteSparse_long none = (SuiteSparse_long)n;
   double *w = s->work;
   for (size_t k = 0; k < n; k++) {
     const size_t p = (size_t)Perm[k];
@@ -203,8 +376,22 @@ void el_supernodal_solve3(ElSupernodal *s, const double *b, double *x)
     w[3 * k + 1] = b[n + p];
     w[3 * k + 2] = b[2 * n + p];
   }
-  forward(L, w, s->gather, s->stride);
-  backward(L, w, s->gather, s->stride);
+  if (s->b_end > 0) {
+    const size_t ntop = n - s->top_col;
+    double *ta = s->top_update, *tb = s->top_update + 3 * ntop, *wt = w + 3 * s->top_col;
+    memset(s->top_update, 0, sizeof(double) * 6 * ntop);
+    run_ranges(s, threads, 0);
+    for (size_t i = 0; i < 3 * ntop; i++) {
+      wt[i] = (wt[i] + ta[i]) + tb[i];
+    }
+    forward(L, s->b_end, ns, w, s->gather, s->stride, none, NULL);
+    backward(L, s->b_end, ns, w, s->gather, s->stride);
+    run_ranges(s, threads, 1);
+  }
+  else {
+    forward(L, 0, ns, w, s->gather, s->stride, none, NULL);
+    backward(L, 0, ns, w, s->gather, s->stride);
+  }
   for (size_t k = 0; k < n; k++) {
     const size_t p = (size_t)Perm[k];
     x[p] = w[3 * k];
