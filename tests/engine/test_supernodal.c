@@ -11,8 +11,9 @@
  *  2. its residual |A x - b| is at most 1e-13 |A| |x| (infinity norms);
  *  3. b = A x0 for a known x0 gives x0 back to 1e-10 relative;
  *  4. the right-hand side and the solution may be the same array (same bits);
- *  4b. the elimination tree splits into two ranges below its top, and the solve on two
- *     threads gives the same bits as on one;
+ *  4b. the elimination tree splits into two ranges below its top (two unconnected grids:
+ *     a forest, split with an empty top), and the solve on two threads gives the same bits
+ *     as on one;
  *  5. a simplicial factor (CHOLMOD told so before the factorization) does not take the
  *     path and is solved by CHOLMOD, with the same checks.
  */
@@ -25,23 +26,25 @@
 #include <string.h>
 
 /* The k x k grid's Laplacian (5-point, Dirichlet outside) or its square (13-point), plus
- * shift * I, as a full symmetric CSC matrix. */
-static cholmod_sparse *grid_matrix(int k, int squared, double shift, cholmod_common *cc)
+ * shift * I, as a full symmetric CSC matrix; with blocks = 2 two such grids, unconnected
+ * (the elimination tree is a forest). */
+static cholmod_sparse *grid_matrix(
+    int k, int squared, int blocks, double shift, cholmod_common *cc)
 {
-  const int n = k * k;
+  const int n = k * k * blocks;
   cholmod_triplet *T = cholmod_l_allocate_triplet(
       (size_t)n, (size_t)n, (size_t)n * 5, 0, CHOLMOD_REAL, cc);
   TM_CHECK(T != NULL, "allocate triplet");
   SuiteSparse_long *Ti = T->i, *Tj = T->j;
   double *Tx = T->x;
   size_t nz = 0;
-  for (int y = 0; y < k; y++) {
+  for (int y = 0; y < k * blocks; y++) {
     for (int x = 0; x < k; x++) {
-      const int v = y * k + x;
+      const int v = y * k + x, block_y0 = y / k * k, block_y1 = block_y0 + k;
       Ti[nz] = v, Tj[nz] = v, Tx[nz] = 4.0, nz++;
       const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
       for (int q = 0; q < 4; q++) {
-        if (nb[q][0] >= 0 && nb[q][0] < k && nb[q][1] >= 0 && nb[q][1] < k) {
+        if (nb[q][0] >= 0 && nb[q][0] < k && nb[q][1] >= block_y0 && nb[q][1] < block_y1) {
           Ti[nz] = v, Tj[nz] = nb[q][1] * k + nb[q][0], Tx[nz] = -1.0, nz++;
         }
       }
@@ -112,14 +115,14 @@ static double next_random(void)
   return (double)(g_lcg >> 11) / 9007199254740992.0 - 0.5;
 }
 
-static void check_grid(int k, int squared, int expect_super)
+static void check_grid(int k, int squared, int blocks, int expect_super)
 {
   cholmod_common cc;
   el_cholmod_start(&cc);
   if (!expect_super) {
     cc.supernodal = CHOLMOD_SIMPLICIAL;
   }
-  cholmod_sparse *A = grid_matrix(k, squared, 1e-3, &cc);
+  cholmod_sparse *A = grid_matrix(k, squared, blocks, 1e-3, &cc);
   const size_t n = A->nrow;
   ElDirect d;
   ElError err;
@@ -228,9 +231,10 @@ static void check_grid(int k, int squared, int expect_super)
 
 int main(void)
 {
-  check_grid(120, 0, 1);
-  check_grid(90, 1, 1);
-  check_grid(40, 1, 0);
+  check_grid(120, 0, 1, 1);
+  check_grid(90, 1, 1, 1);
+  check_grid(60, 0, 2, 1); /* a forest: the two grids are the two ranges, no top */
+  check_grid(40, 1, 1, 0);
   printf("test_supernodal: all passed\n");
   return 0;
 }

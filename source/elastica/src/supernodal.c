@@ -74,8 +74,13 @@ static int find_split(ElSupernodal *s, const cholmod_factor *L)
     work[k] = supernode_work(L, k);
   }
   for (size_t k = 0; k < ns; k++) {
-    const SuiteSparse_long nscol = Super[k + 1] - Super[k], nsrow = Pi[k + 1] - Pi[k];
-    parent[k] = nsrow > nscol ? col_super[Ls[Pi[k] + nscol]] : -1;
+    const SuiteSparse_long nscol = Super[k + 1] - Super[k];
+    /* the parent: the supernode of the smallest row below the diagonal block */
+    SuiteSparse_long low = -1;
+    for (SuiteSparse_long q = Pi[k] + nscol; q < Pi[k + 1]; q++) {
+      low = low < 0 || Ls[q] < low ? Ls[q] : low;
+    }
+    parent[k] = low >= 0 ? col_super[low] : -1;
     if (parent[k] >= 0) {
       const long p = parent[k];
       if (p <= (long)k) {
@@ -131,6 +136,21 @@ static int find_split(ElSupernodal *s, const cholmod_factor *L)
     s->b_end = (size_t)children[m - 1] + 1;
     s->top_col = (size_t)(s->b_end < ns ? Super[s->b_end] : (SuiteSparse_long)L->n);
     s->range_work = total;
+    /* what the two threads rely on, checked on the factor itself: every row of a range's
+     * supernode is in that range or in the top */
+    for (size_t k = 0; k < s->b_end && s->b_end > 0; k++) {
+      const size_t lo = k < s->a_end ? 0 : s->a_end, hi = k < s->a_end ? s->a_end : s->b_end;
+      for (SuiteSparse_long q = Pi[k]; q < Pi[k + 1]; q++) {
+        const size_t r = (size_t)col_super[Ls[q]];
+        if (r >= s->b_end) {
+          continue;
+        }
+        if (r < lo || r >= hi) {
+          s->a_end = s->b_end = 0;
+          break;
+        }
+      }
+    }
   }
   free(parent), free(first), free(col_super), free(work), free(children);
   return 1;
