@@ -338,6 +338,13 @@ static void backward(
   }
 }
 
+/* The two ranges run on two threads from this many stored values on (about 5 ms of solve
+ * on one core). A parallel region waits for its slower thread, and on a busy machine that can
+ * be a scheduler time slice: on the 10k bar (0.8 M values, a 2 ms solve) under a load of 4 on
+ * the 2 cores, the deform took 3.9 x the one-thread solve's time with the split on two
+ * threads (elastica_bench, 2026-12-17), while idle the 100k bar's (3.5 M) took 0.67 x. */
+#define EL_SUPERNODAL_PARALLEL_MIN 2000000.0
+
 typedef struct RangeTask {
   ElSupernodal *s;
   int backward;
@@ -374,8 +381,10 @@ static void range_task(void *ctx, long lo, long hi)
 static void run_ranges(ElSupernodal *s, const ElThreads *threads, int back)
 {
   RangeTask t = {s, back};
-  const long weight = (long)(s->range_work / 2.0);
   if (threads != NULL) {
+    /* the two ranges as two items of the factor-size weight: on two threads only when
+     * they store EL_SUPERNODAL_PARALLEL_MIN values (or the caller's minimum is lower) */
+    const long weight = s->range_work >= EL_SUPERNODAL_PARALLEL_MIN ? threads->parallel_min : 1;
     el_parallel_range_weighted(threads, 2, weight, range_task, &t);
   }
   else {
