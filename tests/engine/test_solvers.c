@@ -183,13 +183,28 @@ static void test_direct_vs_iterative(void)
 
 /* ---- 2. no allocation ---------------------------------------------------------------- */
 
-static void check_no_alloc(const ElParams *p, const char *what)
+/* split_solve: a finer grid whose factor splits, with every parallel loop and the split
+ * solve on two threads (the bind must have started OpenMP's threads: this case runs before
+ * any other parallel region of the process). */
+static void check_no_alloc_on(const ElParams *p, const char *what, int split_solve)
 {
   TmMesh m = make_grid();
+  if (split_solve) {
+    tm_free(&m);
+    m = tm_grid(60, 40, 2.0, 1.5, 2, 0.25);
+    bt_roles_by_x(&m, 0.1, 1.9);
+  }
   const size_t n3 = 3 * (size_t)m.num_verts;
   double *targets = bt_doubles(n3), *out = bt_doubles(n3);
   float *tf = bt_alloc(sizeof(float) * n3), *of = bt_alloc(sizeof(float) * n3);
   ElBind *b = bt_bind(&m, p, what);
+  if (split_solve) {
+    TM_CHECK(b->use_direct && b->direct.super.b_end > 0,
+             "%s: the factor should split (b_end %zu)",
+             what,
+             b->direct.super.b_end);
+    b->threads.parallel_min = 0;
+  }
   const size_t count0 = b->cc.malloc_count, inuse0 = b->cc.memory_inuse,
                peak0 = b->cc.memory_usage;
   ElError err;
@@ -231,6 +246,11 @@ static void check_no_alloc(const ElParams *p, const char *what)
   tm_free(&m);
 }
 
+static void check_no_alloc(const ElParams *p, const char *what)
+{
+  check_no_alloc_on(p, what, 0);
+}
+
 static void test_no_alloc(void)
 {
   ElParams p;
@@ -257,6 +277,7 @@ static void test_no_alloc(void)
     tm_free(&m);
   }
 #endif
+  check_no_alloc_on(&p, "CHOLMOD hard, split solve on two threads", 1);
   check_no_alloc(&p, "CHOLMOD hard");
   p.constraint = EL_CONSTRAINT_SOFT;
   check_no_alloc(&p, "CHOLMOD soft");

@@ -15,12 +15,18 @@
  *     a forest, split with an empty top), and the solve on two threads gives the same bits
  *     as on one;
  *  5. a simplicial factor (CHOLMOD told so before the factorization) does not take the
- *     path and is solved by CHOLMOD, with the same checks.
+ *     path and is solved by CHOLMOD, with the same checks;
+ *  6. no split where it would not pay or cannot be: a lopsided forest (a 12 x 12 grid beside
+ *     a 90 x 90 one), one unknown, a dense matrix (one supernode); the solve still exact.
+ * Every split found is checked against its invariant: no row of a supernode of one range
+ * lies in the other range. The test sets OpenMP to two threads, so the two-thread solve is
+ * one on any machine.
  */
 #include "solver.h"
 #include "testmesh.h"
 
 #include <math.h>
+#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -69,6 +75,68 @@ static cholmod_sparse *grid_matrix(
   return S;
 }
 
+/* A dense SPD n x n matrix (one supernode): I * n + 1 / (1 + |i - j|). */
+static cholmod_sparse *dense_matrix(int n, cholmod_common *cc)
+{
+  cholmod_dense *D = cholmod_l_zeros((size_t)n, (size_t)n, CHOLMOD_REAL, cc);
+  TM_CHECK(D != NULL, "allocate dense");
+  double *x = D->x;
+  for (int j = 0; j < n; j++) {
+    for (int i = 0; i < n; i++) {
+      x[(size_t)j * (size_t)n + (size_t)i] = (i == j ? n : 0.0) + 1.0 / (1.0 + abs(i - j));
+    }
+  }
+  cholmod_sparse *A = cholmod_l_dense_to_sparse(D, 1, cc);
+  cholmod_l_free_dense(&D, cc);
+  TM_CHECK(A != NULL, "dense to sparse");
+  return A;
+}
+
+/* Block diagonal [A 0; 0 B]. */
+static cholmod_sparse *block_diagonal(cholmod_sparse *A, cholmod_sparse *B, cholmod_common *cc)
+{
+  const size_t na = A->nrow, nb = B->nrow;
+  const SuiteSparse_long *Ap = A->p, *Ai = A->i, *Bp = B->p, *Bi = B->i;
+  const double *Ax = A->x, *Bx = B->x;
+  cholmod_sparse *C = cholmod_l_allocate_sparse(
+      na + nb, na + nb, (size_t)(Ap[na] + Bp[nb]), 1, 1, 0, CHOLMOD_REAL, cc);
+  TM_CHECK(C != NULL, "allocate block diagonal");
+  SuiteSparse_long *Cp = C->p, *Ci = C->i;
+  double *Cx = C->x;
+  SuiteSparse_long nz = 0;
+  for (size_t j = 0; j < na + nb; j++) {
+    Cp[j] = nz;
+    const int in_a = j < na;
+    const SuiteSparse_long *p = in_a ? Ap : Bp, *ii = in_a ? Ai : Bi;
+    const double *xx = in_a ? Ax : Bx;
+    const size_t jj = in_a ? j : j - na;
+    for (SuiteSparse_long q = p[jj]; q < p[jj + 1]; q++) {
+      Ci[nz] = ii[q] + (in_a ? 0 : (SuiteSparse_long)na);
+      Cx[nz++] = xx[q];
+    }
+  }
+  Cp[na + nb] = nz;
+  return C;
+}
+
+/* The split's invariant: every row of a supernode in one range is in that range or the
+ * top. */
+static void check_split_invariant(const ElSupernodal *sn, const cholmod_factor *L)
+{
+  const SuiteSparse_long *Super = L->super, *Pi = L->pi, *Ls = L->s;
+  for (size_t k = 0; k < sn->b_end; k++) {
+    const SuiteSparse_long lo = k < sn->a_end ? 0 : Super[sn->a_end];
+    const SuiteSparse_long hi = k < sn->a_end ? Super[sn->a_end] : (SuiteSparse_long)sn->top_col;
+    for (SuiteSparse_long q = Pi[k]; q < Pi[k + 1]; q++) {
+      TM_CHECK((Ls[q] >= lo && Ls[q] < hi) || Ls[q] >= (SuiteSparse_long)sn->top_col,
+               "supernode %zu (range %s) has row %ld outside its range and the top",
+               k,
+               k < sn->a_end ? "A" : "B",
+               (long)Ls[q]);
+    }
+  }
+}
+
 static double max_abs(const double *x, size_t n)
 {
   double m = 0.0;
@@ -115,41 +183,63 @@ static double next_random(void)
   return (double)(g_lcg >> 11) / 9007199254740992.0 - 0.5;
 }
 
-static void check_grid(int k, int squared, int blocks, int expect_super)
+/* How each case's matrix is made, with the Common the factor uses. */
+typedef struct Case {
+  const char *name;
+  int grid, squared, blocks; /* grid_matrix(grid, squared, blocks), or */
+  int lopsided;              /* a 12 x 12 grid beside a grid x grid one, or */
+  int dense;                 /* a dense dense x dense matrix (grid 0) */
+  int expect_super, expect_split, expect_wide;
+} Case;
+
+static cholmod_sparse *case_matrix(const Case *c, cholmod_common *cc)
+{
+  if (c->dense > 0) {
+    return dense_matrix(c->dense, cc);
+  }
+  if (c->lopsided) {
+    cholmod_sparse *small = grid_matrix(12, 0, 1, 1e-3, cc);
+    cholmod_sparse *big = grid_matrix(c->grid, 0, 1, 1e-3, cc);
+    cholmod_sparse *A = block_diagonal(small, big, cc);
+    cholmod_l_free_sparse(&small, cc);
+    cholmod_l_free_sparse(&big, cc);
+    return A;
+  }
+  return grid_matrix(c->grid, c->squared, c->blocks, 1e-3, cc);
+}
+
+static void check_case(const Case *c)
 {
   cholmod_common cc;
   el_cholmod_start(&cc);
-  if (!expect_super) {
+  if (!c->expect_super) {
     cc.supernodal = CHOLMOD_SIMPLICIAL;
   }
-  cholmod_sparse *A = grid_matrix(k, squared, blocks, 1e-3, &cc);
+  cholmod_sparse *A = case_matrix(c, &cc);
   const size_t n = A->nrow;
   ElDirect d;
   ElError err;
   TM_STATUS(el_direct_factor(&d, A, 1, &cc, &err), EL_OK);
-  TM_CHECK(d.kind == EL_DIRECT_CHOLMOD, "grid %d: CHOLMOD", k);
-  TM_CHECK((d.super.L != NULL) == expect_super,
-           "grid %d (%s): supernodal solve set up %d, expected %d (factor supernodal %d)",
-           k,
-           squared ? "13-point" : "5-point",
+  TM_CHECK(d.kind == EL_DIRECT_CHOLMOD, "%s: CHOLMOD", c->name);
+  TM_CHECK((d.super.L != NULL) == c->expect_super,
+           "%s: supernodal solve set up %d, expected %d (factor supernodal %d)",
+           c->name,
            d.super.L != NULL,
-           expect_super,
+           c->expect_super,
            (int)d.L->is_super);
-  if (expect_super) {
+  printf("%s: n %zu", c->name, n);
+  if (c->expect_super) {
     long widest = 0;
     const SuiteSparse_long *Super = d.L->super;
     for (size_t s = 0; s < d.L->nsuper; s++) {
       widest = Super[s + 1] - Super[s] > widest ? (long)(Super[s + 1] - Super[s]) : widest;
     }
-    printf("grid %d %s: n %zu, %zu supernodes, widest %ld columns\n",
-           k,
-           squared ? "13-point" : "5-point",
-           n,
-           (size_t)d.L->nsuper,
-           widest);
-    TM_CHECK(widest > 2 * EL_SUPERNODAL_GROUP,
-             "the test should have supernodes wider than a column group");
+    printf(", %zu supernodes, widest %ld columns", (size_t)d.L->nsuper, widest);
+    TM_CHECK(!c->expect_wide || widest > 2 * EL_SUPERNODAL_GROUP,
+             "%s: the test should have supernodes wider than a column group",
+             c->name);
   }
+  printf("\n");
 
   double *b = malloc(sizeof(double) * 3 * n), *x = malloc(sizeof(double) * 3 * n);
   double *x0 = malloc(sizeof(double) * 3 * n), *same = malloc(sizeof(double) * 3 * n);
@@ -179,8 +269,8 @@ static void check_grid(int k, int squared, int blocks, int expect_super)
   for (size_t i = 0; i < 3 * n; i++) {
     x0[i] = next_random();
   }
-  for (int c = 0; c < 3; c++) {
-    el_csc_mul(A, x0 + (size_t)c * n, b + (size_t)c * n);
+  for (int col = 0; col < 3; col++) {
+    el_csc_mul(A, x0 + (size_t)col * n, b + (size_t)col * n);
   }
   TM_STATUS(el_direct_solve(&d, b, x, &cc, &err), EL_OK);
   double err0 = 0.0;
@@ -193,18 +283,32 @@ static void check_grid(int k, int squared, int blocks, int expect_super)
   memcpy(same, b, sizeof(double) * 3 * n);
   TM_STATUS(el_direct_solve(&d, same, same, &cc, &err), EL_OK);
   TM_CHECK(memcmp(same, x, sizeof(double) * 3 * n) == 0, "in place: not the same bits");
-  if (expect_super) {
-    TM_CHECK(d.super.b_end > 0 && d.super.a_end > 0 && d.super.a_end < d.super.b_end,
-             "no split of the elimination tree (a_end %zu, b_end %zu of %zu)",
+  /* 4b. the split */
+  const int split = d.super.b_end > 0;
+  TM_CHECK(split == c->expect_split,
+           "%s: split %d (a_end %zu, b_end %zu), expected %d",
+           c->name,
+           split,
+           d.super.a_end,
+           d.super.b_end,
+           c->expect_split);
+  if (split) {
+    TM_CHECK(d.super.a_end > 0 && d.super.a_end < d.super.b_end && d.super.b_end <= d.L->nsuper,
+             "%s: ranges [0, %zu), [%zu, %zu) of %zu",
+             c->name,
+             d.super.a_end,
              d.super.a_end,
              d.super.b_end,
              (size_t)d.L->nsuper);
+    check_split_invariant(&d.super, d.L);
     ElThreads two;
     el_threads_init(&two);
     two.loop_threads = 2;
     two.parallel_min = 0;
     el_supernodal_solve3(&d.super, &two, b, same);
-    TM_CHECK(memcmp(same, x, sizeof(double) * 3 * n) == 0, "two threads: not the same bits");
+    TM_CHECK(memcmp(same, x, sizeof(double) * 3 * n) == 0,
+             "%s: two threads: not the same bits",
+             c->name);
     printf("  split: ranges of %zu and %zu supernodes below a top of %zu\n",
            d.super.a_end,
            d.super.b_end - d.super.a_end,
@@ -231,10 +335,19 @@ static void check_grid(int k, int squared, int blocks, int expect_super)
 
 int main(void)
 {
-  check_grid(120, 0, 1, 1);
-  check_grid(90, 1, 1, 1);
-  check_grid(60, 0, 2, 1); /* a forest: the two grids are the two ranges, no top */
-  check_grid(40, 1, 1, 0);
+  omp_set_num_threads(2); /* the two-thread solve on any machine */
+  const Case cases[] = {
+      {"grid 120, 5-point", 120, 0, 1, 0, 0, 1, 1, 1},
+      {"grid 90, 13-point", 90, 1, 1, 0, 0, 1, 1, 1},
+      {"two grids 60, 5-point (a forest: no top)", 60, 0, 2, 0, 0, 1, 1, 1},
+      {"grid 12 beside grid 90 (lopsided: no split)", 90, 0, 1, 1, 0, 1, 0, 1},
+      {"one unknown", 1, 0, 1, 0, 0, 1, 0, 0},
+      {"dense 50 (one supernode)", 0, 0, 1, 0, 50, 1, 0, 1},
+      {"grid 40, 13-point, simplicial factor", 40, 1, 1, 0, 0, 0, 0, 0},
+  };
+  for (size_t c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
+    check_case(&cases[c]);
+  }
   printf("test_supernodal: all passed\n");
   return 0;
 }

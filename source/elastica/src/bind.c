@@ -160,7 +160,7 @@ static void bind_fill_info(ElBind *b, const ElTopology *topo, int symmetric)
                                            (size_t)pt->num_active + 2 * (size_t)pt->num_verts) +
                             (size_t)pt->num_verts;
   in->memory_bytes = b->own_bytes + part_bytes + b->cc.memory_inuse + b->direct.factor_bytes +
-                     b->iter.bytes + b->detail.bytes + b->basis.bytes +
+                     b->direct.super.bytes + b->iter.bytes + b->detail.bytes + b->basis.bytes +
                      (b->sys.penalty ? sizeof(double) * (size_t)b->sys.n : 0);
   in->linear_start = b->linear_start != NULL;
   if (b->linear_start != NULL) {
@@ -334,6 +334,9 @@ static ElStatus bind_build(
   if (st != EL_OK) {
     goto fail;
   }
+  /* libgomp creates its threads at a process's first parallel region: here, so that the
+   * first deform's parallel loops and solve allocate nothing */
+  el_parallel_start();
   if (topo.num_attached > 0) {
     b->attach = topo.attach; /* taken over from the topology */
     topo.attach = NULL;

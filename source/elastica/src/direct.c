@@ -246,11 +246,10 @@ static ElStatus direct_cholmod(ElDirect *d,
     return el_cholmod_error(
         cc, err, "allocating the solve workspace for %lld unknowns x 3 coordinates", d->n);
   }
-  if (el_supernodal_applies(d->L) && !el_supernodal_init(&d->super, d->L)) {
-    return el_error_set(err,
-                        EL_ERR_NO_MEMORY,
-                        "out of memory allocating the solve workspace for %lld unknowns",
-                        d->n);
+  /* the engine's own solve where it applies; without memory for its workspaces the solves
+   * stay cholmod_l_solve2's (workspaces above) */
+  if (el_supernodal_applies(d->L)) {
+    el_supernodal_init(&d->super, d->L);
   }
   return EL_OK;
 }

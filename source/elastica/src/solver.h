@@ -196,6 +196,7 @@ typedef struct ElSupernodal {
   size_t a_end, b_end, top_col;
   double *top_update;
   double range_work;
+  size_t bytes; /* of the workspaces above */
 } ElSupernodal;
 
 /* 1 if L is a supernodal, real, double LL^T factor with a permutation. */

@@ -34,6 +34,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The two ranges run on two threads from this many stored values on (about 5 ms of solve
+ * on one core). A parallel region waits for its slower thread, and on a busy machine that can
+ * be a scheduler time slice: on the 10k bar (0.8 M values, a 2 ms solve) under a load of 4 on
+ * the 2 cores, the deform took 3.9 x the one-thread solve's time with the split on two
+ * threads (elastica_bench, 2026-12-17), while on the idle machine the 100k bar's (3.5 M)
+ * took 0.45 x cholmod_l_solve2's time on two threads against 0.67 x on one. */
+#define EL_SUPERNODAL_PARALLEL_MIN 2000000.0
+/* The smaller range's least share of the two ranges' work for a split. */
+#define EL_SUPERNODAL_MIN_SHARE 0.25
+
 int el_supernodal_applies(const cholmod_factor *L)
 {
   return L != NULL && L->is_super && L->is_ll && L->xtype == CHOLMOD_REAL &&
@@ -94,27 +104,33 @@ static int find_split(ElSupernodal *s, const cholmod_factor *L)
   /* postorder: every subtree [first[k], k] holds exactly its own supernodes, i.e. a child's
    * subtree ends right before the next child's starts (checked per parent below) */
   long node = -1; /* -1: the forest's virtual root */
+  /* down the chain: in postorder a node's last child is node - 1, and it is the only child
+   * exactly when its subtree starts where the node's does */
+  while (contiguous && node != 0) {
+    const long last = node < 0 ? (long)ns - 1 : node - 1;
+    const long start = node < 0 ? 0 : first[node];
+    if (parent[last] != node || first[last] != start) {
+      break;
+    }
+    node = last;
+  }
+  /* the children of the branching node, which must tile [start, node) */
   size_t m = 0;
-  while (contiguous) {
-    m = 0;
-    long expect = node < 0 ? 0 : first[node];
-    for (size_t k = (size_t)(node < 0 ? 0 : first[node]); k < (size_t)(node < 0 ? (long)ns : node);
-         k++) {
+  if (contiguous) {
+    const long start = node < 0 ? 0 : first[node], end = node < 0 ? (long)ns : node;
+    long expect = start;
+    for (long k = start; k < end; k++) {
       if (parent[k] == node) {
         if (first[k] != expect) {
           contiguous = 0;
         }
-        expect = (long)k + 1;
-        children[m++] = (long)k;
+        expect = k + 1;
+        children[m++] = k;
       }
     }
-    if (node < 0 ? expect != (long)ns : expect != node) {
+    if (expect != end) {
       contiguous = 0;
     }
-    if (m != 1) {
-      break;
-    }
-    node = children[0];
   }
   s->a_end = s->b_end = 0;
   if (contiguous && m >= 2) {
@@ -134,8 +150,13 @@ static int find_split(ElSupernodal *s, const cholmod_factor *L)
     }
     s->a_end = (size_t)children[cut - 1] + 1;
     s->b_end = (size_t)children[m - 1] + 1;
+    /* a lopsided split (a small loose part beside the main one) gains nothing on two
+     * threads: the smaller range must hold EL_SUPERNODAL_MIN_SHARE of the work */
+    if (total - best < EL_SUPERNODAL_MIN_SHARE * total) {
+      s->a_end = s->b_end = 0;
+    }
     s->top_col = (size_t)(s->b_end < ns ? Super[s->b_end] : (SuiteSparse_long)L->n);
-    s->range_work = total;
+    s->range_work = s->b_end > 0 ? total : 0.0;
     /* what the two threads rely on, checked on the factor itself: every row of a range's
      * supernode is in that range or in the top */
     for (size_t k = 0; k < s->b_end && s->b_end > 0; k++) {
@@ -175,6 +196,7 @@ int el_supernodal_init(ElSupernodal *s, const cholmod_factor *L)
   s->gather = malloc(sizeof(double) * 3 * rows * 2);
   s->top_update = malloc(sizeof(double) * 3 * (ntop > 0 ? ntop : 1) * 2);
   s->stride = rows;
+  s->bytes = sizeof(double) * (3 * (L->n > 0 ? L->n : 1) + 6 * rows + 6 * (ntop > 0 ? ntop : 1));
   if (s->work == NULL || s->gather == NULL || s->top_update == NULL) {
     el_supernodal_free(s);
     return 0;
@@ -337,13 +359,6 @@ static void backward(
     scatter_rows(w, rows, nscol, loc, stride, none, NULL);
   }
 }
-
-/* The two ranges run on two threads from this many stored values on (about 5 ms of solve
- * on one core). A parallel region waits for its slower thread, and on a busy machine that can
- * be a scheduler time slice: on the 10k bar (0.8 M values, a 2 ms solve) under a load of 4 on
- * the 2 cores, the deform took 3.9 x the one-thread solve's time with the split on two
- * threads (elastica_bench, 2026-12-17), while idle the 100k bar's (3.5 M) took 0.67 x. */
-#define EL_SUPERNODAL_PARALLEL_MIN 2000000.0
 
 typedef struct RangeTask {
   ElSupernodal *s;
