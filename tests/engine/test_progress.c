@@ -14,11 +14,19 @@
  *     every stage, hard and soft, CHOLMOD and UMFPACK, and the iterative set-up;
  *  3. orderings: a CHOLMOD bind tried AMD and METIS (Debian's CHOLMOD has METIS; a build
  *     without it would try AMD only and fail here), the chosen one has the fewest predicted factor
- *     nonzeros of those tried; a UMFPACK bind reports none; el_ordering_name names them.
+ *     nonzeros of those tried; a UMFPACK bind reports none; el_ordering_name names them;
+ *  4. the ticker (the progress of CHOLMOD's numeric factorization, which reports nothing
+ *     itself): in 0.25 s at 10 ms intervals it reports at least 5 times, from a thread other
+ *     than the caller's, stage FACTORIZATION, fractions strictly increasing inside the
+ *     stage's share and below its 85 %; a callback that cancels at its 3rd call gets no
+ *     4th and stop reports the cancel; without a callback nothing starts.
  */
 #include "handletest.h"
+#include "internal.h"
 
+#include <pthread.h>
 #include <stdio.h>
+#include <time.h>
 
 typedef struct Log {
   int calls;
@@ -176,8 +184,88 @@ static void test_orderings(const HtMesh *h)
            "el_ordering_name");
 }
 
+typedef struct TickLog {
+  int calls, cancel_at, other_thread, wrong_stage;
+  double first, last;
+  int decreasing;
+  pthread_t caller;
+} TickLog;
+
+static int on_tick(void *user, ElBindStage stage, double fraction)
+{
+  TickLog *t = user;
+  t->other_thread += !pthread_equal(pthread_self(), t->caller);
+  t->wrong_stage += stage != EL_STAGE_FACTORIZATION;
+  if (t->calls == 0) {
+    t->first = fraction;
+  }
+  else if (!(fraction > t->last)) {
+    t->decreasing++;
+  }
+  t->last = fraction;
+  t->calls++;
+  return t->cancel_at > 0 && t->calls == t->cancel_at;
+}
+
+static void sleep_seconds(double s)
+{
+  struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
+  nanosleep(&ts, NULL);
+}
+
+static void check_ticker(void)
+{
+  /* the stage's share of the whole bind: from el_progress itself, at 0 and 1 */
+  Log probe = {0};
+  ElProgress pp = {on_progress, &probe, 0.0};
+  el_progress(&pp, EL_STAGE_FACTORIZATION, 0.0);
+  const double lo = probe.fractions[0];
+  el_progress(&pp, EL_STAGE_FACTORIZATION, 1.0);
+  const double hi = probe.fractions[1];
+  TM_CHECK(hi > lo, "the factorization's share of the bind");
+
+  TickLog t = {0};
+  t.caller = pthread_self();
+  ElProgress p = {on_tick, &t, lo};
+  ElProgressTicker ticker;
+  TM_CHECK(el_progress_ticker_start(&ticker, &p, EL_STAGE_FACTORIZATION, 0.5, 0.01),
+           "ticker did not start");
+  sleep_seconds(0.25);
+  TM_CHECK(el_progress_ticker_stop(&ticker) == 0, "no cancel was asked");
+  TM_CHECK(t.calls >= 5, "%d reports in 0.25 s at 10 ms", t.calls);
+  TM_CHECK(t.other_thread == t.calls, "reports from the caller's thread");
+  TM_CHECK(t.wrong_stage == 0 && t.decreasing == 0, "stage or order wrong");
+  TM_CHECK(t.first > lo && t.last < lo + 0.85 * (hi - lo) && t.last > t.first,
+           "fractions %.4f .. %.4f outside (%.4f, %.4f)",
+           t.first,
+           t.last,
+           lo,
+           lo + 0.85 * (hi - lo));
+  TM_CHECK(p.last == t.last, "the ElProgress keeps the last fraction reported");
+
+  TickLog c = {0};
+  c.caller = pthread_self();
+  c.cancel_at = 3;
+  ElProgress pc = {on_tick, &c, 0.0};
+  TM_CHECK(el_progress_ticker_start(&ticker, &pc, EL_STAGE_FACTORIZATION, 0.5, 0.01),
+           "ticker did not start");
+  sleep_seconds(0.15);
+  TM_CHECK(el_progress_ticker_stop(&ticker) != 0, "the cancel was not reported");
+  TM_CHECK(c.calls == 3, "%d reports, the 3rd cancelled", c.calls);
+
+  ElProgress none = {NULL, NULL, 0.0};
+  TM_CHECK(el_progress_ticker_start(&ticker, &none, EL_STAGE_FACTORIZATION, 1.0, 0.01) == 0 &&
+               el_progress_ticker_stop(&ticker) == 0,
+           "a ticker without a callback");
+  printf("ticker: %d reports in 0.25 s, fractions %.4f .. %.4f of the bind; cancel at the 3rd\n",
+         t.calls,
+         t.first,
+         t.last);
+}
+
 int main(void)
 {
+  check_ticker();
   HtMesh h = ht_mesh(24, 18, 2, 1);
   ElParams p;
   el_params_default(&p);

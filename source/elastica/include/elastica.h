@@ -156,13 +156,17 @@ typedef enum ElBindStage {
 
 /* Called by el_bind at the start and end of every stage and between the steps inside one
  * (the Laplacian and the energy, each ordering and each METIS call of the nested
- * dissection, right after the numeric factorization, each basis block solve), never from
- * inside CHOLMOD's numeric factorization:
+ * dissection, right after the numeric factorization, each basis block solve):
  * on the 1M-vertex bar of bench/, at most 1.3-2.2 s apart outside the factorization (on 2
- * loaded cores).
+ * loaded cores). CHOLMOD's numeric factorization reports nothing itself: while it runs, a
+ * thread of the engine's calls the callback about every 0.1 s with a fraction estimated from
+ * the time elapsed against the time expected for the factor's size; a cancel asked for then
+ * takes effect when the factorization ends.
  * fraction: estimated progress of the whole bind in [0, 1], non-decreasing. Return 0 to
  * go on, non-zero to cancel: el_bind then frees everything and returns EL_ERR_CANCELLED.
- * Called from the thread that called el_bind. */
+ * Called from the thread that called el_bind, or during the factorization from that
+ * engine thread; never from two threads at once (el_bind waits for that thread to end
+ * before it calls again). */
 typedef int (*ElProgressFn)(void *user, ElBindStage stage, double fraction);
 
 typedef struct ElParams {

@@ -178,6 +178,28 @@ static void direct_analyze(
   }
 }
 
+/* Work units per second of CHOLMOD's supernodal factorization for the ticker's estimate
+ * (measured 1.6-5.4 G on the 100k bar and the armadillo, one thread, 2026-12-17). */
+#define EL_FACTOR_RATE 3.0e9
+
+/* The supernodal factorization's work: sum over its columns of the rows at and below the
+ * diagonal, squared (proportional to the flops); 0 for a simplicial factor. */
+static double factor_work(const cholmod_factor *L)
+{
+  if (L == NULL || !L->is_super) {
+    return 0.0;
+  }
+  const SuiteSparse_long *Super = L->super, *Pi = L->pi;
+  double work = 0.0;
+  for (size_t k = 0; k < L->nsuper; k++) {
+    const double nsrow = (double)(Pi[k + 1] - Pi[k]);
+    for (SuiteSparse_long j = 0; j < Super[k + 1] - Super[k]; j++) {
+      work += (nsrow - (double)j) * (nsrow - (double)j);
+    }
+  }
+  return work;
+}
+
 static ElStatus direct_cholmod(ElDirect *d,
                                const cholmod_sparse *A,
                                ElProgress *progress,
@@ -207,7 +229,14 @@ static ElStatus direct_cholmod(ElDirect *d,
   if (d->L->is_super && cholmod_l_change_factor(CHOLMOD_REAL, 1, 1, 1, 1, d->L, cc)) {
     el_advise_huge_pages(d->L->x, sizeof(double) * d->L->xsize);
   }
+  /* the factorization reports nothing itself: the ticker moves the progress meanwhile,
+   * expecting the supernodal factor's work (sum over its columns of the rows below, squared)
+   * at EL_FACTOR_RATE */
+  ElProgressTicker ticker;
+  el_progress_ticker_start(
+      &ticker, progress, EL_STAGE_FACTORIZATION, factor_work(d->L) / EL_FACTOR_RATE, 0.0);
   const int ok = cc->status >= CHOLMOD_OK && cholmod_l_factorize(&view, d->L, cc);
+  const int cancel_asked = el_progress_ticker_stop(&ticker);
   if (!ok || cc->status < CHOLMOD_OK || cc->status == CHOLMOD_NOT_POSDEF) {
     *r_not_posdef = cc->status == CHOLMOD_NOT_POSDEF;
     cholmod_l_free_factor(&d->L, cc);
@@ -221,7 +250,7 @@ static ElStatus direct_cholmod(ElDirect *d,
                             est_nnz * sizeof(double) / 1.0e6);
   }
   /* a cancel asked for during the numeric factorization takes effect as soon as it ends */
-  if (el_progress(progress, EL_STAGE_FACTORIZATION, 0.9)) {
+  if (el_progress(progress, EL_STAGE_FACTORIZATION, 0.9) || cancel_asked) {
     cholmod_l_free_factor(&d->L, cc);
     return el_progress_cancelled(err, EL_STAGE_FACTORIZATION);
   }

@@ -11,6 +11,7 @@
 #include "elastica.h"
 #include "vec3.h"
 
+#include <pthread.h>
 #include <suitesparse/cholmod.h>
 
 /* ---- errors (error.c) --------------------------------------------------------------- */
@@ -47,6 +48,28 @@ typedef struct ElProgress {
 int el_progress(ElProgress *p, ElBindStage stage, double within);
 /* EL_ERR_CANCELLED with a message naming the stage. */
 ElStatus el_progress_cancelled(ElError *err, ElBindStage stage);
+
+/* A thread that reports a stage which reports nothing itself (CHOLMOD's numeric
+ * factorization) every `interval` seconds (0: 0.1 s), with an estimate from the time elapsed
+ * against expected_seconds; the calling thread must not use the ElProgress until
+ * el_progress_ticker_stop. start returns 0 (and does nothing) without a callback or a
+ * thread; stop joins the thread and returns non-zero if the callback asked to cancel. */
+typedef struct ElProgressTicker {
+  ElProgress *progress;
+  ElBindStage stage;
+  double expected_seconds, interval, start;
+  pthread_t thread;
+  pthread_mutex_t lock;
+  pthread_cond_t wake;
+  int running, stop, cancelled;
+  long calls; /* reports made */
+} ElProgressTicker;
+int el_progress_ticker_start(ElProgressTicker *t,
+                             ElProgress *progress,
+                             ElBindStage stage,
+                             double expected_seconds,
+                             double interval);
+int el_progress_ticker_stop(ElProgressTicker *t);
 
 /* ---- input validation (validate.c) -------------------------------------------------- */
 /* Checks counts, NULL pointers, index ranges, finite coordinates, roles, weights.
