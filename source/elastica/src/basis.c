@@ -18,7 +18,8 @@
  * computes every vertex: X'_v = X_v + rows[v] . (M - I).
  *
  * The per-frame loops split the vertices statically over the OpenMP threads (the
- * combination only from EL_COMBINE_PARALLEL_MIN vertices: never by default) and every
+ * combination only from EL_COMBINE_PARALLEL_MIN vertices: on machines of up to two
+ * processors never, on larger ones from EL_PARALLEL_MIN) and every
  * vertex is computed by one thread in a fixed order, so the positions are bitwise the
  * same for any thread count. Nothing here allocates after bind.
  */

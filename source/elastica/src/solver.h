@@ -49,8 +49,11 @@ typedef struct ElThreadsSaved {
  * load 3.5-4) one thread took 2.25 ms a frame at 1M vertices, the numpy copy of the same
  * bytes 2.28 ms; split over 2 threads, 6.3 ms (median; fastest 1.56 ms against one
  * thread's 1.64 ms); at 400k 0.84 ms against 6.4 ms. The split gives the same bits; tests
- * lower this to run it. */
+ * lower this to run it. On a machine of more than EL_COMBINE_SERIAL_PROCS processors, where
+ * one core does not fill the memory bandwidth (typically 10-20 GB/s a core against 40-100 a
+ * socket), the combination splits from EL_PARALLEL_MIN vertices like the other loops. */
 #define EL_COMBINE_PARALLEL_MIN LONG_MAX
+#define EL_COMBINE_SERIAL_PROCS 2
 
 /* Runs fn(ctx, lo, hi) over a fixed split of [0, n): with T threads (n >= t->parallel_min,
  * OpenMP on, more than one thread allowed by t->loop_threads and OpenMP), thread i gets

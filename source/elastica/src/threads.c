@@ -42,6 +42,13 @@ void el_threads_init(ElThreads *t)
   t->loop_threads = 0;
   t->parallel_min = EL_PARALLEL_MIN;
   t->combine_min = EL_COMBINE_PARALLEL_MIN;
+#ifdef _OPENMP
+  /* with more cores than two, one core no longer fills the memory bandwidth and a
+   * descheduled thread is less likely: the combination splits like the other loops */
+  if (omp_get_num_procs() > EL_COMBINE_SERIAL_PROCS) {
+    t->combine_min = EL_PARALLEL_MIN;
+  }
+#endif
 }
 
 ElThreadsSaved el_threads_pin(const ElThreads *t, int count)
