@@ -58,6 +58,9 @@ import time
 import bpy
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from blender_bar import bar_obj, make_mesh  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CLI = os.environ.get("ELASTICA_CLI", os.path.join(ROOT, "build", "elastica"))
 
@@ -89,43 +92,8 @@ def parse_args():
     return opts
 
 
-def read_obj(path):
-    """The vertices (n x 3) and triangles (m x 3, 0-based) of an OBJ of triangles."""
-    verts, faces = [], []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("v "):
-                verts.append(line.split()[1:4])
-            elif line.startswith("f "):
-                faces.append([t.split("/")[0] for t in line.split()[1:]])
-    v = np.array(verts, dtype=np.float64)
-    t = np.array(faces, dtype=np.int64) - 1
-    if t.ndim != 2 or t.shape[1] != 3:
-        raise SystemExit("blender_bench.py: expected triangles in %s" % path)
-    return v, t
-
-
 def make_bar(nverts, tmp):
-    path = os.path.join(tmp, "bar_%d.obj" % nverts)
-    if not os.path.exists(path):
-        subprocess.run([CLI, "generate", "bar", "--verts", str(nverts), "--out", path],
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return path, read_obj(path)
-
-
-def make_mesh(verts, tris):
-    """A mesh of triangles, filled with foreach_set (from_pydata takes minutes at 1M)."""
-    me = bpy.data.meshes.new("Bar")
-    me.vertices.add(len(verts))
-    me.vertices.foreach_set("co", verts.astype(np.float32).ravel())
-    me.loops.add(3 * len(tris))
-    me.loops.foreach_set("vertex_index", tris.astype(np.int32).ravel())
-    me.polygons.add(len(tris))
-    me.polygons.foreach_set("loop_start", np.arange(0, 3 * len(tris), 3, dtype=np.int32))
-    me.polygons.foreach_set("loop_total", np.full(len(tris), 3, dtype=np.int32))
-    me.update(calc_edges=True)
-    me.validate()
-    return me
+    return bar_obj(CLI, nverts, tmp)
 
 
 def build_scene(verts, tris, kind, frames):

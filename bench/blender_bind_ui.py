@@ -37,6 +37,9 @@ import time
 import bpy
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from blender_bar import bar_obj, make_mesh  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CLI = os.environ.get("ELASTICA_CLI", os.path.join(ROOT, "build", "elastica"))
 TICK = 0.05
@@ -105,16 +108,6 @@ def press_escape():
     x11.XCloseDisplay(dpy)
 
 
-def read_obj(path):
-    """Vertices and triangles of the CLI's OBJ, with numpy (1M vertices in a few seconds)."""
-    with open(path) as f:
-        lines = f.read().split("\n")
-    v = np.array([ln.split()[1:4] for ln in lines if ln.startswith("v ")], dtype=np.float64)
-    t = np.array([[p.split("/")[0] for p in ln.split()[1:4]] for ln in lines
-                  if ln.startswith("f ")], dtype=np.int64) - 1
-    return v, t
-
-
 def build(nverts):
     for area in bpy.context.window_manager.windows[0].screen.areas:
         if area.type == "VIEW_3D":
@@ -122,20 +115,8 @@ def build(nverts):
     for ob in list(bpy.data.objects):
         bpy.data.objects.remove(ob)
     os.makedirs(OUT_DIR, exist_ok=True)
-    path = os.path.join(OUT_DIR, "bar_%d.obj" % nverts)
-    if not os.path.exists(path):
-        subprocess.run([CLI, "generate", "bar", "--verts", str(nverts), "--out", path],
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    verts, tris = read_obj(path)
-    me = bpy.data.meshes.new("Bar")
-    me.vertices.add(len(verts))
-    me.vertices.foreach_set("co", verts.astype(np.float32).ravel())
-    me.loops.add(3 * len(tris))
-    me.loops.foreach_set("vertex_index", tris.astype(np.int32).ravel())
-    me.polygons.add(len(tris))
-    me.polygons.foreach_set("loop_start", np.arange(0, 3 * len(tris), 3, dtype=np.int32))
-    me.polygons.foreach_set("loop_total", np.full(len(tris), 3, dtype=np.int32))
-    me.update(calc_edges=True)
+    _, (verts, tris) = bar_obj(CLI, nverts, OUT_DIR)
+    me = make_mesh(verts, tris, validate=False)
     ob = bpy.data.objects.new("Bar", me)
     bpy.context.scene.collection.objects.link(ob)
     bpy.context.view_layer.objects.active = ob

@@ -248,6 +248,22 @@ static void scatter_rows(double *w,
   }
 }
 
+/* The group of columns from j of a supernode's values Lx (nsrow x nscol, column-major): c[q]
+ * is column j + q; a short last group's unused entries point at column j (their
+ * multipliers are 0). Returns the group's size. */
+static SuiteSparse_long column_group(const double *Lx,
+                                     SuiteSparse_long nsrow,
+                                     SuiteSparse_long nscol,
+                                     SuiteSparse_long j,
+                                     const double *c[EL_SUPERNODAL_GROUP])
+{
+  const SuiteSparse_long jb = nscol - j < EL_SUPERNODAL_GROUP ? nscol - j : EL_SUPERNODAL_GROUP;
+  for (SuiteSparse_long q = 0; q < EL_SUPERNODAL_GROUP; q++) {
+    c[q] = Lx + (j + (q < jb ? q : 0)) * nsrow;
+  }
+  return jb;
+}
+
 /* L y = w in place for the supernodes [lo, hi), in order (rows from top_col on: top). Per
  * supernode, for each group of columns: the group's triangle solved, then every row below
  * the group updated by the group's columns (subtracted one column after another, so the
@@ -270,14 +286,10 @@ static void forward(const cholmod_factor *L,
     const double *Lx = Lall + Px[k]; /* nsrow x nscol, column-major */
     gather_rows(w, rows, nsrow, loc, stride, top_col, top);
     for (SuiteSparse_long j = 0; j < nscol; j += EL_SUPERNODAL_GROUP) {
-      const SuiteSparse_long jb = nscol - j < EL_SUPERNODAL_GROUP ? nscol - j :
-                                                                    EL_SUPERNODAL_GROUP;
       const double *c[EL_SUPERNODAL_GROUP];
+      const SuiteSparse_long jb = column_group(Lx, nsrow, nscol, j, c);
       double y0[EL_SUPERNODAL_GROUP] = {0}, y1[EL_SUPERNODAL_GROUP] = {0},
              y2[EL_SUPERNODAL_GROUP] = {0};
-      for (SuiteSparse_long q = 0; q < EL_SUPERNODAL_GROUP; q++) {
-        c[q] = Lx + (j + (q < jb ? q : 0)) * nsrow;
-      }
       for (SuiteSparse_long q = 0; q < jb; q++) {
         const double d = c[q][j + q];
         y0[q] = l0[j + q] / d;
@@ -327,14 +339,10 @@ static void backward(
     gather_rows(w, rows, nsrow, loc, stride, none, NULL);
     const SuiteSparse_long last = (nscol - 1) / EL_SUPERNODAL_GROUP * EL_SUPERNODAL_GROUP;
     for (SuiteSparse_long j = last; j >= 0; j -= EL_SUPERNODAL_GROUP) {
-      const SuiteSparse_long jb = nscol - j < EL_SUPERNODAL_GROUP ? nscol - j :
-                                                                    EL_SUPERNODAL_GROUP;
       const double *c[EL_SUPERNODAL_GROUP];
+      const SuiteSparse_long jb = column_group(Lx, nsrow, nscol, j, c);
       double s0[EL_SUPERNODAL_GROUP] = {0}, s1[EL_SUPERNODAL_GROUP] = {0},
              s2[EL_SUPERNODAL_GROUP] = {0};
-      for (SuiteSparse_long q = 0; q < EL_SUPERNODAL_GROUP; q++) {
-        c[q] = Lx + (j + (q < jb ? q : 0)) * nsrow;
-      }
       for (SuiteSparse_long i = j + jb; i < nsrow; i++) {
         const double x0 = l0[i], x1 = l1[i], x2 = l2[i];
         for (int q = 0; q < EL_SUPERNODAL_GROUP; q++) {
