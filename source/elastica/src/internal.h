@@ -62,7 +62,6 @@ typedef struct ElProgressTicker {
   pthread_mutex_t lock;
   pthread_cond_t wake;
   int running, stop, cancelled;
-  long calls; /* reports made */
 } ElProgressTicker;
 int el_progress_ticker_start(ElProgressTicker *t,
                              ElProgress *progress,

@@ -16,9 +16,8 @@
  */
 #include "solver.h"
 
-#include <string.h>
-
 #include <math.h>
+#include <string.h>
 #include <time.h>
 
 #define EL_TICK_SECONDS 0.1
@@ -53,19 +52,12 @@ ElStatus el_progress_cancelled(ElError *err, ElBindStage stage)
                       stage_name[stage]);
 }
 
-static double monotonic_seconds(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void *ticker_main(void *arg)
 {
   ElProgressTicker *t = arg;
   pthread_mutex_lock(&t->lock);
   while (!t->stop) {
-    const double now = monotonic_seconds();
+    const double now = el_now_seconds();
     const double wake = now + t->interval;
     struct timespec until;
     until.tv_sec = (time_t)wake;
@@ -74,9 +66,8 @@ static void *ticker_main(void *arg)
     if (t->stop || t->cancelled) {
       continue;
     }
-    const double elapsed = monotonic_seconds() - t->start;
+    const double elapsed = el_now_seconds() - t->start;
     const double within = EL_TICK_CEILING * (1.0 - exp(-elapsed / t->expected_seconds));
-    t->calls++;
     if (el_progress(t->progress, t->stage, within)) {
       t->cancelled = 1;
     }
@@ -99,7 +90,7 @@ int el_progress_ticker_start(ElProgressTicker *t,
   t->stage = stage;
   t->expected_seconds = expected_seconds > 1e-3 ? expected_seconds : 1e-3;
   t->interval = interval > 0.0 ? interval : EL_TICK_SECONDS;
-  t->start = monotonic_seconds();
+  t->start = el_now_seconds();
   pthread_condattr_t attr;
   if (pthread_condattr_init(&attr) != 0) {
     return 0;

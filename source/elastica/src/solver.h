@@ -44,8 +44,9 @@ typedef struct ElThreadsSaved {
  * thread, and 1M-vertex ones are split. The split never changes a result. */
 #define EL_PARALLEL_MIN 262144
 
-/* The fast path's combination (basis.c) stays on the calling thread at every size: it is
- * bound by memory bandwidth, which one core fills here. In the patched Blender (2 cores,
+/* On machines of at most EL_COMBINE_SERIAL_PROCS processors the fast path's combination
+ * (basis.c) stays on the calling thread at every size: it is bound by memory bandwidth,
+ * which one core fills here. In the patched Blender (2 cores,
  * load 3.5-4) one thread took 2.25 ms a frame at 1M vertices, the numpy copy of the same
  * bytes 2.28 ms; split over 2 threads, 6.3 ms (median; fastest 1.56 ms against one
  * thread's 1.64 ms); at 400k 0.84 ms against 6.4 ms. The split gives the same bits; tests
@@ -190,8 +191,6 @@ int el_dissect_order(const cholmod_sparse *M,
                      int *r_cancelled,
                      cholmod_common *cc);
 
-/* ---- direct.c: factor once, solve without allocation ---------------------------------- */
-
 /* ---- supernodal.c: the three-coordinate solve with a supernodal CHOLMOD LL^T factor ---- */
 
 /* Columns handled together in the updates below a supernode's diagonal block (the rows'
@@ -221,6 +220,8 @@ void el_supernodal_free(ElSupernodal *s);
  * on two threads where threads allow it (threads NULL: one thread; the bits are the same);
  * allocates nothing. b and x may be the same array. */
 void el_supernodal_solve3(ElSupernodal *s, const ElThreads *threads, const double *b, double *x);
+
+/* ---- direct.c: factor once, solve without allocation ---------------------------------- */
 
 typedef enum ElDirectKind {
   EL_DIRECT_NONE = 0,
