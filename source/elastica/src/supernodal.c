@@ -148,26 +148,23 @@ static int find_split(ElSupernodal *s, const cholmod_factor *L)
         cut = c + 1;
       }
     }
-    s->a_end = (size_t)children[cut - 1] + 1;
-    s->b_end = (size_t)children[m - 1] + 1;
     /* a lopsided split (a small loose part beside the main one) gains nothing on two
      * threads: the smaller range must hold EL_SUPERNODAL_MIN_SHARE of the work */
-    if (total - best < EL_SUPERNODAL_MIN_SHARE * total) {
-      s->a_end = s->b_end = 0;
+    if (total - best >= EL_SUPERNODAL_MIN_SHARE * total) {
+      s->a_end = (size_t)children[cut - 1] + 1;
+      s->b_end = (size_t)children[m - 1] + 1;
+      s->top_col = (size_t)(s->b_end < ns ? Super[s->b_end] : (SuiteSparse_long)L->n);
+      s->range_work = total;
     }
-    s->top_col = (size_t)(s->b_end < ns ? Super[s->b_end] : (SuiteSparse_long)L->n);
-    s->range_work = s->b_end > 0 ? total : 0.0;
     /* what the two threads rely on, checked on the factor itself: every row of a range's
      * supernode is in that range or in the top */
-    for (size_t k = 0; k < s->b_end && s->b_end > 0; k++) {
+    for (size_t k = 0; k < s->b_end; k++) {
       const size_t lo = k < s->a_end ? 0 : s->a_end, hi = k < s->a_end ? s->a_end : s->b_end;
       for (SuiteSparse_long q = Pi[k]; q < Pi[k + 1]; q++) {
         const size_t r = (size_t)col_super[Ls[q]];
-        if (r >= s->b_end) {
-          continue;
-        }
-        if (r < lo || r >= hi) {
+        if (r < s->b_end && (r < lo || r >= hi)) {
           s->a_end = s->b_end = 0;
+          s->range_work = 0.0;
           break;
         }
       }
