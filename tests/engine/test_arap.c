@@ -13,7 +13,12 @@
  *     rotations stay proper, and the same targets again return the same bits without a solve;
  *  4. on the twisted bar and on the bumped plane turned 90 degrees, ARAP's and SR-ARAP's
  *     rigidity error is below the stated fraction of linear bending's;
- *  5. el_measure: a uniform scale by s has mean edge change |s - 1|, volume ratio s^3.
+ *  5. el_measure: a uniform scale by s has mean edge change |s - 1|, volume ratio s^3;
+ *  6. the local step's own vertex order (arap_order.c): a bar whose vertices are numbered at
+ *     random gets the slots (the bar's own numbering is local), and ARAP and SR-ARAP, hard
+ *     and soft, give it the same result as the bar's own numbering, vertex for vertex, to
+ *     1e-9 of the diagonal (the fits and the solves are the same; only the merit's sum, and
+ *     so the step scale, is rounded differently).
  * 1-3 run from both cold starts (detail_start IDENTITY and LINEAR), and with either a deform
  * after el_bind_reset_warm_start equals the first deform of a fresh handle bitwise (the
  * result does not depend on what the handle deformed before).
@@ -318,8 +323,102 @@ static void test_measure_scale(void)
   tm_free(&m);
 }
 
+/* m with its vertices renumbered at random: vertex v of the copy is vertex old[v] of m. */
+static TmMesh shuffled(const TmMesh *m, int *old)
+{
+  const int nv = m->num_verts;
+  TmMesh s = tm_copy(m);
+  unsigned state = 12345u;
+  for (int v = 0; v < nv; v++) {
+    old[v] = v;
+  }
+  for (int v = nv - 1; v > 0; v--) {
+    state = state * 1664525u + 1013904223u;
+    const int u = (int)((state >> 8) % (unsigned)(v + 1));
+    const int t = old[v];
+    old[v] = old[u];
+    old[u] = t;
+  }
+  int *new_of = malloc(sizeof(int) * (size_t)nv);
+  TM_CHECK(new_of != NULL, "out of memory");
+  for (int v = 0; v < nv; v++) {
+    new_of[old[v]] = v;
+    memcpy(s.co + 3 * v, m->co + 3 * (size_t)old[v], sizeof(double) * 3);
+    s.roles[v] = m->roles[old[v]];
+  }
+  for (int k = 0; k < 3 * m->num_tris; k++) {
+    s.tris[k] = new_of[m->tris[k]];
+  }
+  free(new_of);
+  return s;
+}
+
+static void test_vertex_order(void)
+{
+  TmMesh m = tm_box_bar(120, 10, 10, 6.0, 0.5, 0.5);
+  tm_jitter(&m, 0.01, 5u);
+  bt_roles_by_x(&m, 0.3, 5.7);
+  const int nv = m.num_verts;
+  int *old = malloc(sizeof(int) * (size_t)nv);
+  TM_CHECK(old != NULL, "out of memory");
+  TmMesh s = shuffled(&m, old);
+  const double diag = bt_bbox_diag(&m);
+  const double center[3] = {5.85, 0.25, 0.25}, axis[3] = {0.0, 1.0, 0.0};
+  double *targets = bt_targets_rotated(&m, center, axis, PI / 2, NULL);
+  double *targets_s = bt_doubles(3 * (size_t)nv), *out = bt_doubles(3 * (size_t)nv);
+  double *out_s = bt_doubles(3 * (size_t)nv);
+  for (int v = 0; v < nv; v++) {
+    memcpy(targets_s + 3 * v, targets + 3 * (size_t)old[v], sizeof(double) * 3);
+  }
+  const ElDetail modes[2] = {EL_DETAIL_ARAP, EL_DETAIL_SR_ARAP};
+  for (int q = 0; q < 2; q++) {
+    for (int c = 0; c < EL_CONSTRAINT_COUNT; c++) {
+      ElParams p;
+      el_params_default(&p);
+      p.detail = modes[q];
+      p.constraint = (ElConstraintMode)c;
+      p.detail_iterations = 20;
+      p.detail_tolerance = 1e-300;
+      ElBind *b = bt_bind(&m, &p, "own order"), *bs = bt_bind(&s, &p, "shuffled order");
+      TM_CHECK(bs->detail.arap.order != NULL,
+               "the shuffled bar did not get the local step's own order");
+      ElDeformInfo info, info_s;
+      bt_deform(b, targets, out, &info, "own order");
+      bt_deform(bs, targets_s, out_s, &info_s, "shuffled order");
+      double d = 0.0;
+      for (int v = 0; v < nv; v++) {
+        for (int k = 0; k < 3; k++) {
+          d = fmax(d, fabs(out_s[3 * v + k] - out[3 * (size_t)old[v] + k]));
+        }
+      }
+      printf(
+          "%s %s, %d vertices numbered at random (slots %s for the own order): max "
+          "difference %.3e x diag, %d and %d iterations\n",
+          q ? "SR-ARAP" : "ARAP",
+          c ? "soft" : "hard",
+          nv,
+          b->detail.arap.order ? "used" : "not used",
+          d / diag,
+          info.detail_iterations,
+          info_s.detail_iterations);
+      TM_CHECK(d <= 1e-9 * diag, "the vertex order changed the result by %.3e x diag", d / diag);
+      TM_CHECK(bt_max_diff(out, targets, nv) > 1e-3 * diag, "the bar did not deform");
+      el_bind_free(b);
+      el_bind_free(bs);
+    }
+  }
+  free(targets);
+  free(targets_s);
+  free(out);
+  free(out_s);
+  free(old);
+  tm_free(&s);
+  tm_free(&m);
+}
+
 int main(void)
 {
+  test_vertex_order();
   test_measure_scale();
   for (int start = 0; start < EL_DETAIL_START_COUNT; start++) {
     g_start = (ElDetailStart)start;

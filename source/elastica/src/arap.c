@@ -32,6 +32,10 @@
  * W the weighted graph Laplacian (W_ii = sum_j w_ij, W_ij = -w_ij). W is the system operator:
  * reduced (hard) or penalized (soft) and factored once at bind. In displacements, with
  * W X = b(I): W d = b(R) - b(I) = corr (el_arap_correction) plus the constraint part.
+ *
+ * Both loops run over the local step's slots where arap_order.c made them (W, the rest
+ * positions, X, the rotations and corr are then numbered by slot), otherwise over the
+ * vertices.
  */
 #include "solver.h"
 #include "vec3.h"
@@ -56,6 +60,7 @@ void el_arap_free(ElArap *ar, cholmod_common *cc)
   if (ar->W) {
     cholmod_l_free_sparse(&ar->W, cc);
   }
+  el_arap_order_free(ar, cc);
   memset(ar, 0, sizeof(*ar));
 }
 
@@ -183,7 +188,7 @@ static void fit_range(void *ctx, long lo, long hi)
 {
   const FitRange *cx = ctx;
   const ElDetailState *ds = cx->ds;
-  const cholmod_sparse *W = ds->arap.W;
+  const cholmod_sparse *W = ds->arap.Wl ? ds->arap.Wl : ds->arap.W;
   const SuiteSparse_long *Wp = W->p, *Wi = W->i;
   const double *Wx = W->x;
   const double smoothing = ds->arap.smoothing;
@@ -245,7 +250,7 @@ double el_arap_fit_rotations(const ElDetailState *ds,
                              double *out_rot,
                              double *r_scale)
 {
-  FitRange cx = {ds, rest, X, prev_rot, out_rot};
+  FitRange cx = {ds, ds->arap.rest_l ? ds->arap.rest_l : rest, X, prev_rot, out_rot};
   el_parallel_range_weighted(threads, ds->num_verts, EL_ARAP_FIT_WEIGHT, fit_range, &cx);
   const size_t nvs = (size_t)ds->num_verts;
   double energy = 0.0, scale = 0.0;
@@ -267,7 +272,7 @@ static void correction_range(void *ctx, long lo, long hi)
 {
   const CorrRange *cx = ctx;
   const ElDetailState *ds = cx->ds;
-  const cholmod_sparse *W = ds->arap.W;
+  const cholmod_sparse *W = ds->arap.Wl ? ds->arap.Wl : ds->arap.W;
   const SuiteSparse_long *Wp = W->p, *Wi = W->i;
   const double *Wx = W->x;
   const size_t nvs = (size_t)ds->num_verts;
@@ -308,6 +313,6 @@ void el_arap_correction(ElDetailState *ds,
                         const double *rest,
                         double scale)
 {
-  CorrRange cx = {ds, rest, scale};
+  CorrRange cx = {ds, ds->arap.rest_l ? ds->arap.rest_l : rest, scale};
   el_parallel_range_weighted(threads, ds->num_verts, EL_ARAP_RHS_WEIGHT, correction_range, &cx);
 }

@@ -274,9 +274,14 @@ ElStatus el_detail_setup(ElDetailState *ds,
   }
   else {
     st = el_arap_setup(ds, topo, rest, params->rotation_smoothing, cc, err);
+    if (st == EL_OK) {
+      st = el_arap_order_setup(
+          &ds->arap, part, params->constraint == EL_CONSTRAINT_SOFT, rest, cc, err);
+    }
     if (st != EL_OK) {
       goto fail;
     }
+    ds->bytes += ds->arap.order_bytes;
     A = cholmod_l_copy_sparse(ds->arap.W, cc);
     if (A == NULL) {
       st = el_cholmod_error(cc, err, "copying the ARAP operator");
@@ -309,15 +314,23 @@ fail:
   return st;
 }
 
-/* The merit of the iterate x (unknowns' displacements; X its positions): the local step's
- * energy (ARAP: sum w |e' - R e|^2 / 4, the global step's objective; DEND: the same with Q)
- * plus the soft penalty 1/2 sum p_i |x_i - d_c|^2. The rotations go to out_rot; ARAP,
- * SR-ARAP: *r_slack = the merit's rounding error (el_arap_fit_rotations), DEND: 0. */
-static double local_step(
-    ElBind *b, const double *x, const double *X, double *out_rot, double *r_slack)
+/* The merit of the iterate x (unknowns' displacements): the local step's energy (ARAP:
+ * sum w |e' - R e|^2 / 4, the global step's objective; DEND: the same with Q) plus the soft
+ * penalty 1/2 sum p_i |x_i - d_c|^2. Its positions go to b->out (vertex order), or for ARAP
+ * with slots to ds->arap.X_l; the rotations to out_rot. ARAP, SR-ARAP: *r_slack = the
+ * merit's rounding error (el_arap_fit_rotations), DEND: 0. */
+static double local_step(ElBind *b, const double *x, double *out_rot, double *r_slack)
 {
   ElDetailState *ds = &b->detail;
   double scale = 0.0;
+  const double *X = b->out;
+  if (ds->arap.order != NULL) {
+    el_arap_gather_unknowns(&ds->arap, &b->threads, x, b->sys.n);
+    X = ds->arap.X_l;
+  }
+  else {
+    el_scatter_solution(b, x, b->out);
+  }
   const double e = ds->mode == EL_DETAIL_DEND ?
                        el_dend_rotations(ds, &b->threads, b->rest, X, out_rot) :
                        el_arap_fit_rotations(
@@ -341,11 +354,12 @@ static double local_step(
   return merit;
 }
 
-/* rhs = rhs_con + corr on the unknowns, corr from ds->rot. */
+/* rhs = rhs_con + corr on the unknowns, corr from ds->rot (by vertex, or by slot). */
 static void build_rhs(ElBind *b)
 {
   ElDetailState *ds = &b->detail;
   const size_t n = (size_t)b->sys.n, nvs = (size_t)ds->num_verts;
+  const int *at = ds->arap.unknown_slot ? ds->arap.unknown_slot : b->sys.unknown_verts;
   el_arap_correction(
       ds, &b->threads, b->rest, ds->mode == EL_DETAIL_DEND ? ds->dend.strength : 1.0);
   for (size_t k = 0; k < 3; k++) {
@@ -353,7 +367,7 @@ static void build_rhs(ElBind *b)
     const double *rc = b->rhs_con + k * n;
     double *r = b->rhs + k * n;
     for (size_t i = 0; i < n; i++) {
-      r[i] = rc[i] + corr[b->sys.unknown_verts[i]];
+      r[i] = rc[i] + corr[at[i]];
     }
   }
 }
@@ -381,8 +395,8 @@ static void swap_ptr(double **a, double **b)
 
 /* The cold start: ds->rot from the linear energy's solution for the same targets
  * (b->linear_start: the same mesh, partition and unknowns, so its solution is already in this
- * system's unknown order; bind.c checks that the sizes agree). X: the output positions. */
-static ElStatus linear_start(ElBind *b, ElIterativeResult *res, double *X, ElError *err)
+ * system's unknown order; bind.c checks that the sizes agree). */
+static ElStatus linear_start(ElBind *b, ElIterativeResult *res, ElError *err)
 {
   ElBind *L = b->linear_start;
   ElDetailState *ds = &b->detail;
@@ -391,8 +405,7 @@ static ElStatus linear_start(ElBind *b, ElIterativeResult *res, double *X, ElErr
   if (st != EL_OK) {
     return st;
   }
-  el_scatter_solution(b, L->sol, X);
-  local_step(b, L->sol, X, ds->rot_plain, NULL);
+  local_step(b, L->sol, ds->rot_plain, NULL);
   swap_ptr(&ds->rot, &ds->rot_plain);
   return EL_OK;
 }
@@ -452,8 +465,7 @@ static double trial_step(ElBind *b, double *r_slack)
   for (size_t i = 0; i < n3; i++) {
     ds->cand[i] = ds->cur[i] - b->sol[i];
   }
-  el_scatter_solution(b, ds->cand, b->out);
-  return local_step(b, ds->cand, b->out, ds->rot_cand, r_slack);
+  return local_step(b, ds->cand, ds->rot_cand, r_slack);
 }
 
 static ElStatus nonfinite_error(ElError *err)
@@ -574,7 +586,6 @@ static ElStatus accelerated_alternation(
 {
   ElDetailState *ds = &b->detail;
   const size_t n = (size_t)b->sys.n;
-  double *X = b->out;
   int count = *r_count;
   el_anderson_reset(&ds->aa);
   while (count < ds->max_outer) {
@@ -598,8 +609,7 @@ static ElStatus accelerated_alternation(
     el_anderson_step(&ds->aa, ds->cur, g, ds->cand);
     double merit_cand = INFINITY;
     if (ds->aa.count > 0) {
-      el_scatter_solution(b, ds->cand, X);
-      merit_cand = local_step(b, ds->cand, X, ds->rot_cand, NULL);
+      merit_cand = local_step(b, ds->cand, ds->rot_cand, NULL);
     }
     if (merit_cand <= merit) {
       swap_ptr(&ds->cur, &ds->cand);
@@ -608,8 +618,7 @@ static ElStatus accelerated_alternation(
     }
     else {
       memcpy(ds->cur, g, sizeof(double) * 3 * n);
-      el_scatter_solution(b, g, X);
-      merit = local_step(b, g, X, ds->rot_plain, NULL);
+      merit = local_step(b, g, ds->rot_plain, NULL);
       swap_ptr(&ds->rot, &ds->rot_plain);
       if (ds->aa.count > 0) {
         el_anderson_reset(&ds->aa);
@@ -659,12 +668,16 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
    * linear energy's solution, or the identity */
   ElStatus st = EL_OK;
   const int warm = ds->have_warm;
+  if (ds->arap.order != NULL) {
+    /* the constrained vertices' targets (b->out holds them) by slot */
+    el_arap_gather_all(&ds->arap, &b->threads, b->out, ds->num_verts);
+  }
   if (!warm) {
     for (size_t v = 0; v < nvs; v++) {
       memcpy(ds->rot + 9 * v, I3, sizeof(I3));
     }
     if (b->linear_start != NULL) {
-      st = linear_start(b, res, X, err);
+      st = linear_start(b, res, err);
       if (st != EL_OK) {
         return st;
       }
@@ -682,8 +695,7 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
   memcpy(ds->cur, b->sol, sizeof(double) * 3 * n);
   double merit = INFINITY, slack = 0.0;
   if (count < ds->max_outer && !done) {
-    el_scatter_solution(b, ds->cur, X);
-    merit = local_step(b, ds->cur, X, ds->rot_plain, &slack);
+    merit = local_step(b, ds->cur, ds->rot_plain, &slack);
     swap_ptr(&ds->rot, &ds->rot_plain);
     if (ds->merit_trace != NULL) {
       ds->merit_trace[0] = merit;

@@ -346,6 +346,15 @@ typedef struct ElArap {
    * W_ii = sum_j w_ij (owned); also the system operator of the global step */
   cholmod_sparse *W;
   double smoothing; /* SR-ARAP: rotation_smoothing * mean vertex area; 0 for ARAP */
+  /* ARAP, SR-ARAP: the local step's own numbering, the slots (arap_order.c), or all NULL
+   * where the mesh's vertex order is as local (and for DEND). When set, the rotations, the
+   * per-vertex scratch and the correction are stored by slot. */
+  int *order;         /* num_verts: the vertex in each slot */
+  int *unknown_slot;  /* unknowns: the slot of each */
+  cholmod_sparse *Wl; /* W renumbered by slot */
+  double *rest_l;     /* 3 * num_verts: the rest positions by slot */
+  double *X_l;        /* 3 * num_verts: the local step's positions by slot */
+  size_t order_bytes;
 } ElArap;
 
 /* anderson.c: Anderson acceleration of a fixed-point iteration x <- G(x) of length len. */
@@ -486,6 +495,21 @@ double el_arap_fit_rotations(const ElDetailState *ds,
                              const double *prev_rot,
                              double *out_rot,
                              double *r_scale);
+/* arap_order.c */
+/* The slots if they are more local than the vertex order (see the file comment); ar->W set.
+ * Errors: EL_ERR_NO_MEMORY. */
+ElStatus el_arap_order_setup(ElArap *ar,
+                             const ElPartition *part,
+                             int soft,
+                             const double *rest,
+                             cholmod_common *cc,
+                             ElError *err);
+void el_arap_order_free(ElArap *ar, cholmod_common *cc);
+/* ar->X_l = the positions X (vertex order, interleaved), by slot. */
+void el_arap_gather_all(ElArap *ar, const ElThreads *threads, const double *X, int num_verts);
+/* ar->X_l at the unknowns' slots = rest + x (n x 3, column-major, the system's order). */
+void el_arap_gather_unknowns(ElArap *ar, const ElThreads *threads, const double *x, int n);
+
 /* corr_i = scale sum_j (w_ij / 2) (R_i + R_j - 2 I) (x_i - x_j) for every vertex,
  * column-major, R = ds->rot: the global step's right-hand side b(R) minus b(I) = W X. */
 void el_arap_correction(ElDetailState *ds,
