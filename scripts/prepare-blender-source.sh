@@ -26,5 +26,7 @@ for f in "$ELASTICA_ROOT"/source/blender/MOD_discrete_elastica*.[ch]; do
   cp "$f" "$stage/source/blender/modifiers/intern/$(basename "$f")"
 done
 mkdir -p "$BLENDER_SRC"
-rsync -a --delete --checksum "$stage/" "$BLENDER_SRC/"
+# -a without -t: a file whose content is unchanged keeps its mtime (with -t rsync would
+# stamp it with the staging copy's fresh one, and ninja would rebuild what includes it)
+rsync -rlpgoD --delete --checksum "$stage/" "$BLENDER_SRC/"
 log "patched source at $BLENDER_SRC"
