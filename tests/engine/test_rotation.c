@@ -9,7 +9,8 @@
  * el_best_rotation_near (Newton from a start, el_best_rotation as its fallback) gives
  * el_best_rotation's R to 1e-10 from every start: the answer itself, a start 0.1 or 1 radian
  * away, a random rotation, the answer turned by 180 degrees (a saddle of the fit) and the
- * identity, also for the reflected and rank-deficient cases.
+ * identity, also for the reflected and rank-deficient cases; el_best_rotation_near4 (four at
+ * once, the ARAP local step's) gives the same from the same starts, the same bits in any lane.
  */
 #include "internal.h"
 #include "testmesh.h"
@@ -130,6 +131,33 @@ static void check_near(const double M[9], const char *what)
                fabs(R[i] - best[i]));
     }
   }
+  /* four at once (el_best_rotation_near4, SIMD lanes): the same rotation from every start,
+   * and a lane's result does not depend on its lane or on the other lanes (starts 2 and 3 are
+   * in lanes 2, 3 of the first batch and 0, 1 of the second) */
+  double R4[2][4][9];
+  for (int batch = 0; batch < 2; batch++) {
+    const double *Mp[4] = {M, M, M, M}, *R0p[4];
+    double *Rp[4];
+    for (int l = 0; l < 4; l++) {
+      R0p[l] = starts[2 * batch + l];
+      Rp[l] = R4[batch][l];
+    }
+    el_best_rotation_near4(Mp, R0p, Rp);
+    for (int l = 0; l < 4; l++) {
+      check_proper(R4[batch][l], what);
+      for (int i = 0; i < 9; i++) {
+        TM_CHECK(fabs(R4[batch][l][i] - best[i]) < 1e-10,
+                 "%s, start %d: el_best_rotation_near4 differs by %g",
+                 what,
+                 2 * batch + l,
+                 fabs(R4[batch][l][i] - best[i]));
+      }
+    }
+  }
+  TM_CHECK(memcmp(R4[0][2], R4[1][0], sizeof(R4[0][2])) == 0 &&
+               memcmp(R4[0][3], R4[1][1], sizeof(R4[0][3])) == 0,
+           "%s: el_best_rotation_near4's result depends on the lane",
+           what);
   /* in place: R may alias the start */
   double R[9];
   memcpy(R, starts[1], sizeof(R));

@@ -184,61 +184,81 @@ typedef struct FitRange {
   double *out_rot;
 } FitRange;
 
-static void fit_range(void *ctx, long lo, long hi)
+/* M of vertex v (sum_j w e' e^T, + SR-ARAP: f sum_j R_j) into M; returns the energy's
+ * squares sum_j w (|e'|^2 + |e|^2) (+ 6 f deg), the terms it is 2 tr(R^T M) less than. */
+static double covariance(const FitRange *cx, long v, double M[9])
 {
-  const FitRange *cx = ctx;
   const ElDetailState *ds = cx->ds;
   const cholmod_sparse *W = ds->arap.Wl ? ds->arap.Wl : ds->arap.W;
   const SuiteSparse_long *Wp = W->p, *Wi = W->i;
   const double *Wx = W->x;
   const double smoothing = ds->arap.smoothing;
   const double *rest = cx->rest, *X = cx->X, *prev_rot = cx->prev_rot;
-  double *out_rot = cx->out_rot, *vertex_energy = ds->per_vertex;
-  for (long v = lo; v < hi; v++) {
-    /* M = sum_j w e' e^T (+ SR-ARAP: f sum_j R_j); the energy of the vertex's terms is
-     * sum_j w (|e'|^2 + |e|^2) (+ 6 f deg) - 2 tr(R^T M), since |R|_F^2 = 3 */
-    double M[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    const double *xv = X + 3 * (size_t)v, *rv = rest + 3 * (size_t)v;
-    double squares = 0.0;
-    int deg = 0;
+  memset(M, 0, sizeof(double) * 9);
+  const double *xv = X + 3 * (size_t)v, *rv = rest + 3 * (size_t)v;
+  double squares = 0.0;
+  int deg = 0;
+  for (SuiteSparse_long q = Wp[v]; q < Wp[v + 1]; q++) {
+    const size_t j = (size_t)Wi[q];
+    if (j == (size_t)v) {
+      continue;
+    }
+    const double w = -Wx[q];
+    const double e0[3] = {rv[0] - rest[3 * j], rv[1] - rest[3 * j + 1], rv[2] - rest[3 * j + 2]};
+    const double e1[3] = {xv[0] - X[3 * j], xv[1] - X[3 * j + 1], xv[2] - X[3 * j + 2]};
+    const double we1[3] = {w * e1[0], w * e1[1], w * e1[2]};
+    for (int a = 0; a < 3; a++) {
+      M[3 * a] += we1[a] * e0[0];
+      M[3 * a + 1] += we1[a] * e0[1];
+      M[3 * a + 2] += we1[a] * e0[2];
+    }
+    squares += we1[0] * e1[0] + we1[1] * e1[1] + we1[2] * e1[2] +
+               w * (e0[0] * e0[0] + e0[1] * e0[1] + e0[2] * e0[2]);
+    deg++;
+  }
+  const double f = smoothing > 0.0 && deg > 0 ? smoothing / (double)deg : 0.0;
+  if (f > 0.0) {
     for (SuiteSparse_long q = Wp[v]; q < Wp[v + 1]; q++) {
       const size_t j = (size_t)Wi[q];
-      if (j == (size_t)v) {
-        continue;
-      }
-      const double w = -Wx[q];
-      const double e0[3] = {rv[0] - rest[3 * j], rv[1] - rest[3 * j + 1], rv[2] - rest[3 * j + 2]};
-      const double e1[3] = {xv[0] - X[3 * j], xv[1] - X[3 * j + 1], xv[2] - X[3 * j + 2]};
-      const double we1[3] = {w * e1[0], w * e1[1], w * e1[2]};
-      for (int a = 0; a < 3; a++) {
-        M[3 * a] += we1[a] * e0[0];
-        M[3 * a + 1] += we1[a] * e0[1];
-        M[3 * a + 2] += we1[a] * e0[2];
-      }
-      squares += we1[0] * e1[0] + we1[1] * e1[1] + we1[2] * e1[2] +
-                 w * (e0[0] * e0[0] + e0[1] * e0[1] + e0[2] * e0[2]);
-      deg++;
-    }
-    const double f = smoothing > 0.0 && deg > 0 ? smoothing / (double)deg : 0.0;
-    if (f > 0.0) {
-      for (SuiteSparse_long q = Wp[v]; q < Wp[v + 1]; q++) {
-        const size_t j = (size_t)Wi[q];
-        if (j != (size_t)v) {
-          for (int a = 0; a < 9; a++) {
-            M[a] += f * prev_rot[9 * j + (size_t)a];
-          }
+      if (j != (size_t)v) {
+        for (int a = 0; a < 9; a++) {
+          M[a] += f * prev_rot[9 * j + (size_t)a];
         }
       }
-      squares += 6.0 * f * (double)deg;
     }
-    double *R = out_rot + 9 * (size_t)v;
-    el_best_rotation_near(M, prev_rot + 9 * (size_t)v, R);
-    double trace = 0.0;
-    for (int a = 0; a < 9; a++) {
-      trace += R[a] * M[a];
+    squares += 6.0 * f * (double)deg;
+  }
+  return squares;
+}
+
+/* The vertices in blocks of 4 for el_best_rotation_near4; a short last block repeats its
+ * last vertex into a scratch rotation (each lane's result is independent of the others). */
+static void fit_range(void *ctx, long lo, long hi)
+{
+  const FitRange *cx = ctx;
+  const ElDetailState *ds = cx->ds;
+  double *out_rot = cx->out_rot, *vertex_energy = ds->per_vertex;
+  for (long v0 = lo; v0 < hi; v0 += 4) {
+    double M[4][9], squares[4], scratch[9];
+    const double *Mp[4], *R0p[4];
+    double *Rp[4];
+    for (int l = 0; l < 4; l++) {
+      const long v = v0 + l < hi ? v0 + l : hi - 1;
+      squares[l] = covariance(cx, v, M[l]);
+      Mp[l] = M[l];
+      R0p[l] = cx->prev_rot + 9 * (size_t)v;
+      Rp[l] = v0 + l < hi ? out_rot + 9 * (size_t)v : scratch;
     }
-    vertex_energy[v] = fmax(squares - 2.0 * trace, 0.0);
-    vertex_energy[(size_t)ds->num_verts + (size_t)v] = squares;
+    el_best_rotation_near4(Mp, R0p, Rp);
+    for (int l = 0; l < 4 && v0 + l < hi; l++) {
+      const long v = v0 + l;
+      double trace = 0.0;
+      for (int a = 0; a < 9; a++) {
+        trace += Rp[l][a] * M[l][a];
+      }
+      vertex_energy[v] = fmax(squares[l] - 2.0 * trace, 0.0);
+      vertex_energy[(size_t)ds->num_verts + (size_t)v] = squares[l];
+    }
   }
 }
 

@@ -24,12 +24,22 @@ ElStatus el_error_set(ElError *err, ElStatus status, const char *fmt, ...)
 void el_error_clear(ElError *err);
 
 /* ---- dense vectors ----------------------------------------------------------------- */
-/* a . b over n entries, summed serially in index order (so the engine's results do not depend
- * on the number of threads). */
+/* a . b over n entries in a fixed order that does not depend on the number of threads (so
+ * neither do the engine's results): four running sums over the entries i = 0, 1, 2, 3 mod 4
+ * (independent additions, which a core overlaps, where one running sum waits for each
+ * addition), added as (s0 + s1) + (s2 + s3), then the last n mod 4 products in order. */
 static inline double el_dot(const double *a, const double *b, size_t n)
 {
-  double s = 0.0;
-  for (size_t i = 0; i < n; i++) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+    s3 += a[i + 3] * b[i + 3];
+  }
+  double s = (s0 + s1) + (s2 + s3);
+  for (; i < n; i++) {
     s += a[i] * b[i];
   }
   return s;
@@ -229,6 +239,13 @@ void el_best_rotation(const double M[9], double R[9]);
  * (row-major; typically the previous iteration's), with el_best_rotation as the fallback
  * wherever Newton does not converge to the maximum. R may not alias M; it may alias R0. */
 void el_best_rotation_near(const double M[9], const double R0[9], double R[9]);
+/* rotation.c: four el_best_rotation_near at once (SIMD lanes): R[l] from M[l] and R0[l].
+ * Two Newton steps in every lane; a lane whose second step is not below the tolerance, or
+ * whose H is not positive definite, is redone by el_best_rotation_near. The result of a lane
+ * does not depend on the other lanes. R[l] may not alias M[l] or R0[l]. */
+void el_best_rotation_near4(const double *const M[4],
+                            const double *const R0[4],
+                            double *const R[4]);
 /* rotation.c: R (row-major) = the rotation by `angle` radians about the unit axis n
  * (Rodrigues); exactly the identity at angle 0. */
 void el_rotation_axis_angle(const double n[3], double angle, double R[9]);

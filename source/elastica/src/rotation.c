@@ -181,7 +181,10 @@ static int reorthonormalize(double R[9])
 }
 
 /* One Newton step at R (see the file comment): the step t solving H t = g, H = tr(B) I -
- * sym(B), B = R^T M. Returns 0 if H is not positive definite. */
+ * sym(B), B = R^T M, by the adjugate (one division). H counts as positive definite when the
+ * pivots of its LDL^T, h00, m2 / h00 and det / m2 (m2 the leading 2 x 2 minor), all exceed
+ * EL_ROT_PIVOT_TOL tr(H); the tests are written without the divisions. Returns 0 if H is not
+ * positive definite. */
 static int newton_step(const double M[9], const double R[9], double t[3])
 {
   double B[9];
@@ -196,25 +199,18 @@ static int newton_step(const double M[9], const double R[9], double t[3])
   const double h00 = tr - B[0], h11 = tr - B[4], h22 = tr - B[8];
   const double h01 = -0.5 * (B[1] + B[3]), h02 = -0.5 * (B[2] + B[6]), h12 = -0.5 * (B[5] + B[7]);
   const double tol = EL_ROT_PIVOT_TOL * (h00 + h11 + h22);
-  /* LDL^T */
-  const double d0 = h00;
-  if (!(d0 > tol)) {
+  /* the adjugate (cofactors) of H */
+  const double a00 = h11 * h22 - h12 * h12, a01 = h02 * h12 - h01 * h22,
+               a02 = h01 * h12 - h02 * h11, a11 = h00 * h22 - h02 * h02,
+               a12 = h01 * h02 - h00 * h12, m2 = h00 * h11 - h01 * h01;
+  const double det = h00 * a00 + h01 * a01 + h02 * a02;
+  if (!(h00 > tol) || !(m2 > tol * h00) || !(det > tol * m2)) {
     return 0;
   }
-  const double l10 = h01 / d0, l20 = h02 / d0;
-  const double d1 = h11 - l10 * h01;
-  if (!(d1 > tol)) {
-    return 0;
-  }
-  const double l21 = (h12 - l20 * h01) / d1;
-  const double d2 = h22 - l20 * h02 - l21 * l21 * d1;
-  if (!(d2 > tol)) {
-    return 0;
-  }
-  const double y0 = g[0], y1 = g[1] - l10 * y0, y2 = g[2] - l20 * y0 - l21 * y1;
-  t[2] = y2 / d2;
-  t[1] = y1 / d1 - l21 * t[2];
-  t[0] = y0 / d0 - l10 * t[1] - l20 * t[2];
+  const double inv = 1.0 / det;
+  t[0] = (a00 * g[0] + a01 * g[1] + a02 * g[2]) * inv;
+  t[1] = (a01 * g[0] + a11 * g[1] + a12 * g[2]) * inv;
+  t[2] = (a02 * g[0] + a12 * g[1] + m2 * g[2]) * inv;
   return 1;
 }
 
@@ -255,6 +251,119 @@ void el_best_rotation_near(const double M[9], const double R0[9], double R[9])
     }
   }
   el_best_rotation(M, R);
+}
+
+/* Four rotations at once, one per lane of a vector of 4 doubles (GCC's vector extensions:
+ * SSE2 pairs on any x86-64, one AVX register where the target_clones below picks AVX2). The
+ * lanes are independent and every operation is the same IEEE operation in each lane, so a
+ * vertex's rotation does not depend on which lane or batch it is in. */
+typedef double ElDouble4 __attribute__((vector_size(32)));
+typedef long long ElMask4 __attribute__((vector_size(32)));
+
+/* newton_step on 4 lanes (SoA: M[a], R[a] hold entry a of each lane's matrix), applied
+ * through the Cayley map: R <- R cay(t / 2). *r_ok &= the lanes where H was positive
+ * definite; *r_ww = |t / 2|^2. Lanes that fail carry garbage, which the caller discards.
+ * Inlined into its caller, so that the vectors never cross a call (whose ABI would differ
+ * between the clones). */
+static inline __attribute__((always_inline)) void newton_step4(const ElDouble4 M[9],
+                                                               ElDouble4 R[9],
+                                                               ElDouble4 *r_ww,
+                                                               ElMask4 *r_ok)
+{
+  ElDouble4 B[9];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      B[3 * i + j] = R[i] * M[j] + R[3 + i] * M[3 + j] + R[6 + i] * M[6 + j];
+    }
+  }
+  const ElDouble4 g0 = B[7] - B[5], g1 = B[2] - B[6], g2 = B[3] - B[1];
+  const ElDouble4 tr = B[0] + B[4] + B[8];
+  const ElDouble4 h00 = tr - B[0], h11 = tr - B[4], h22 = tr - B[8];
+  const ElDouble4 h01 = -0.5 * (B[1] + B[3]), h02 = -0.5 * (B[2] + B[6]),
+                  h12 = -0.5 * (B[5] + B[7]);
+  const ElDouble4 tol = EL_ROT_PIVOT_TOL * (h00 + h11 + h22);
+  const ElDouble4 a00 = h11 * h22 - h12 * h12, a01 = h02 * h12 - h01 * h22,
+                  a02 = h01 * h12 - h02 * h11, a11 = h00 * h22 - h02 * h02,
+                  a12 = h01 * h02 - h00 * h12, m2 = h00 * h11 - h01 * h01;
+  const ElDouble4 det = h00 * a00 + h01 * a01 + h02 * a02;
+  *r_ok &= (h00 > tol) & (m2 > tol * h00) & (det > tol * m2);
+  const ElDouble4 inv = 1.0 / det;
+  /* w = t / 2 */
+  const ElDouble4 w0 = 0.5 * ((a00 * g0 + a01 * g1 + a02 * g2) * inv),
+                  w1 = 0.5 * ((a01 * g0 + a11 * g1 + a12 * g2) * inv),
+                  w2 = 0.5 * ((a02 * g0 + a12 * g1 + m2 * g2) * inv);
+  const ElDouble4 ww = w0 * w0 + w1 * w1 + w2 * w2;
+  const ElDouble4 c = 2.0 / (1.0 + ww);
+  const ElDouble4 C[9] = {1.0 + c * (w0 * w0 - ww),
+                          c * (w0 * w1 - w2),
+                          c * (w0 * w2 + w1),
+                          c * (w1 * w0 + w2),
+                          1.0 + c * (w1 * w1 - ww),
+                          c * (w1 * w2 - w0),
+                          c * (w2 * w0 - w1),
+                          c * (w2 * w1 + w0),
+                          1.0 + c * (w2 * w2 - ww)};
+  ElDouble4 next[9];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      next[3 * i + j] = R[3 * i] * C[j] + R[3 * i + 1] * C[3 + j] + R[3 * i + 2] * C[6 + j];
+    }
+  }
+  memcpy(R, next, sizeof(next));
+  *r_ww = ww;
+}
+
+__attribute__((target_clones("avx2", "default"))) void el_best_rotation_near4(
+    const double *const M[4], const double *const R0[4], double *const R[4])
+{
+  ElDouble4 m[9], r[9];
+  for (int a = 0; a < 9; a++) {
+    for (int l = 0; l < 4; l++) {
+      m[a][l] = M[l][a];
+      r[a][l] = R0[l][a];
+    }
+  }
+  /* two steps, then converged where the second was below EL_ROT_NEWTON_TOL (as in
+   * el_best_rotation_near, whose loop most vertices leave after its second step) */
+  ElDouble4 ww;
+  ElMask4 ok = {-1, -1, -1, -1};
+  newton_step4(m, r, &ww, &ok);
+  newton_step4(m, r, &ww, &ok);
+  const ElMask4 pd = ok;
+  ok &= 4.0 * ww <= EL_ROT_NEWTON_TOL * EL_ROT_NEWTON_TOL;
+  /* round-off away from orthogonality, removed to second order by one Newton-Schulz step
+   * R <- R + R (I - R^T R) / 2 (the Cayley steps are orthogonal but rounded; the rotations
+   * are the next iteration's starts, so the error would otherwise build up) */
+  ElDouble4 E[9];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      E[3 * i + j] = (i == j ? 1.0 : 0.0) -
+                     (r[i] * r[j] + r[3 + i] * r[3 + j] + r[6 + i] * r[6 + j]);
+    }
+  }
+  ElDouble4 out4[9];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      out4[3 * i + j] = r[3 * i + j] + 0.5 * (r[3 * i] * E[j] + r[3 * i + 1] * E[3 + j] +
+                                              r[3 * i + 2] * E[6 + j]);
+    }
+  }
+  for (int l = 0; l < 4; l++) {
+    if (ok[l]) {
+      for (int a = 0; a < 9; a++) {
+        R[l][a] = out4[a][l];
+      }
+    }
+    else {
+      /* not converged: on from where the two steps got to if H stayed positive definite
+       * (el_best_rotation_near's own steps, and its fallback), else from R0 */
+      double from[9];
+      for (int a = 0; a < 9; a++) {
+        from[a] = pd[l] ? out4[a][l] : R0[l][a];
+      }
+      el_best_rotation_near(M[l], from, R[l]);
+    }
+  }
 }
 
 void el_rotation_axis_angle(const double n[3], double angle, double R[9])

@@ -380,7 +380,8 @@ typedef struct ElLbfgs {
   int depth; /* m, the number of kept pairs */
   size_t len;
   int count, head; /* kept pairs, next ring slot */
-  double *s, *y;   /* depth * len: position and gradient differences */
+  double *s, *y;   /* (depth + 1) * len: position and gradient differences */
+  int *block;      /* depth + 1: the block of s and y of each ring slot, then the spare's */
   double *rho;     /* depth: 1 / (y . s) */
   double *alpha;   /* depth: the first loop's coefficients, read by the second */
   size_t bytes;
