@@ -17,11 +17,12 @@
  *  6. the local step's own vertex order (arap_order.c): a bar whose vertices are numbered at
  *     random gets the slots (the bar's own numbering is local), and ARAP and SR-ARAP, hard
  *     and soft, give it the same result as the bar's own numbering, vertex for vertex, to
- *     1e-9 of the diagonal (the fits and the solves are the same; only the merit's sum, and
- *     so the step scale, is rounded differently).
+ *     1e-9 of the diagonal, from the linear start too and in a second, warm-started deform
+ *     (the fits and the solves are the same; only the merit's sum, and so the step scale, is
+ *     rounded differently).
  * 1-3 run from both cold starts (detail_start IDENTITY and LINEAR), and with either a deform
- * after el_bind_reset_warm_start equals the first deform of a fresh handle bitwise (the
- * result does not depend on what the handle deformed before).
+ * after el_bind_reset_warm_start equals the first deform of a fresh handle bitwise (the result
+ * does not depend on what the handle deformed before).
  */
 #include "bindtest.h"
 #include "solver.h"
@@ -370,6 +371,11 @@ static void test_vertex_order(void)
   for (int v = 0; v < nv; v++) {
     memcpy(targets_s + 3 * v, targets + 3 * (size_t)old[v], sizeof(double) * 3);
   }
+  double *warm_targets = bt_targets_rotated(&m, center, axis, PI / 4, NULL);
+  double *warm_targets_s = bt_doubles(3 * (size_t)nv);
+  for (int v = 0; v < nv; v++) {
+    memcpy(warm_targets_s + 3 * v, warm_targets + 3 * (size_t)old[v], sizeof(double) * 3);
+  }
   const ElDetail modes[2] = {EL_DETAIL_ARAP, EL_DETAIL_SR_ARAP};
   for (int q = 0; q < 2; q++) {
     for (int c = 0; c < EL_CONSTRAINT_COUNT; c++) {
@@ -377,6 +383,8 @@ static void test_vertex_order(void)
       el_params_default(&p);
       p.detail = modes[q];
       p.constraint = (ElConstraintMode)c;
+      /* the linear start for ARAP hard, the identity otherwise */
+      p.detail_start = q == 0 && c == 0 ? EL_DETAIL_START_LINEAR : EL_DETAIL_START_IDENTITY;
       p.detail_iterations = 20;
       p.detail_tolerance = 1e-300;
       ElBind *b = bt_bind(&m, &p, "own order"), *bs = bt_bind(&s, &p, "shuffled order");
@@ -403,12 +411,26 @@ static void test_vertex_order(void)
           info_s.detail_iterations);
       TM_CHECK(d <= 1e-9 * diag, "the vertex order changed the result by %.3e x diag", d / diag);
       TM_CHECK(bt_max_diff(out, targets, nv) > 1e-3 * diag, "the bar did not deform");
+      /* a second deform, warm-started from the first's rotations (kept by slot) */
+      bt_deform(b, warm_targets, out, &info, "own order, warm");
+      bt_deform(bs, warm_targets_s, out_s, &info_s, "shuffled order, warm");
+      d = 0.0;
+      for (int v = 0; v < nv; v++) {
+        for (int k = 0; k < 3; k++) {
+          d = fmax(d, fabs(out_s[3 * v + k] - out[3 * (size_t)old[v] + k]));
+        }
+      }
+      TM_CHECK(d <= 1e-9 * diag,
+               "the vertex order changed the warm-started result by %.3e x diag",
+               d / diag);
       el_bind_free(b);
       el_bind_free(bs);
     }
   }
   free(targets);
   free(targets_s);
+  free(warm_targets);
+  free(warm_targets_s);
   free(out);
   free(out_s);
   free(old);

@@ -10,7 +10,8 @@
  * el_best_rotation's R to 1e-10 from every start: the answer itself, a start 0.1 or 1 radian
  * away, a random rotation, the answer turned by 180 degrees (a saddle of the fit) and the
  * identity, also for the reflected and rank-deficient cases; el_best_rotation_near4 (four at
- * once, the ARAP local step's) gives the same from the same starts, the same bits in any lane.
+ * once, the ARAP local step's) gives the same from the same starts, the same bits in any lane,
+ * also with a different fit in every lane; neither stops at a saddle with tr(H) < 0.
  */
 #include "internal.h"
 #include "testmesh.h"
@@ -238,6 +239,76 @@ int main(void)
       TM_NEAR(R[i], i % 4 == 0 ? 1.0 : 0.0, 0.0);
     }
     check_near(Z, "no edges");
+  }
+  /* a saddle with tr(H) < 0 at the start: H = diag(-1e-9, -1, 0.5) at R0 = I, which the
+   * division-free pivot tests pass unless tr(H) > 0 is required too; Newton must not stop
+   * there (tr(R^T M) = -0.25 at I, 1.75 at the maximum diag(-1, 1, -1)) */
+  {
+    const double M[9] = {-0.25, 0, 0, 0, 0.75, 0, 0, 0, -0.750000001};
+    const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    double best[9], near[9], four[4][9];
+    el_best_rotation(M, best);
+    el_best_rotation_near(M, I3, near);
+    const double *Mp[4] = {M, M, M, M}, *R0p[4] = {I3, I3, I3, I3};
+    double *Rp[4] = {four[0], four[1], four[2], four[3]};
+    el_best_rotation_near4(Mp, R0p, Rp);
+    for (int i = 0; i < 9; i++) {
+      TM_CHECK(fabs(near[i] - best[i]) < 1e-10 && fabs(four[0][i] - best[i]) < 1e-10,
+               "saddle start: Newton stopped at a saddle (entry %d: %g, %g against %g)",
+               i,
+               near[i],
+               four[0][i],
+               best[i]);
+    }
+  }
+  /* four different fits in the four lanes, then the same fits in the reverse order: each is
+   * el_best_rotation's, with the same bits in either lane (a mixed-up lane would show) */
+  {
+    double Ms[4][9], starts[4][9], R4[4][9], R4r[4][9];
+    for (int l = 0; l < 4; l++) {
+      double Q[9], T[9], axis[3] = {rnd(), rnd(), rnd()};
+      random_rotation(Q);
+      memset(Ms[l], 0, sizeof(Ms[l]));
+      for (int k = 0; k < 3 + l; k++) {
+        double e[3] = {rnd(), rnd(), l == 1 ? 0.0 : rnd()}, ep[3];
+        mat_vec(Q, e, ep);
+        for (int c = 0; c < 3; c++) {
+          ep[c] += 0.05 * rnd();
+        }
+        accumulate(Ms[l], ep, e);
+      }
+      const double an = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+      for (int c = 0; c < 3; c++) {
+        axis[c] /= an;
+      }
+      el_rotation_axis_angle(axis, 0.05 + 0.5 * l, T);
+      mat_mul(Q, T, starts[l]);
+    }
+    const double *Mp[4], *R0p[4], *Mr[4], *R0r[4];
+    double *Rp[4], *Rr[4];
+    for (int l = 0; l < 4; l++) {
+      Mp[l] = Ms[l];
+      R0p[l] = starts[l];
+      Rp[l] = R4[l];
+      Mr[l] = Ms[3 - l];
+      R0r[l] = starts[3 - l];
+      Rr[l] = R4r[3 - l];
+    }
+    el_best_rotation_near4(Mp, R0p, Rp);
+    el_best_rotation_near4(Mr, R0r, Rr);
+    for (int l = 0; l < 4; l++) {
+      double best[9];
+      el_best_rotation(Ms[l], best);
+      for (int i = 0; i < 9; i++) {
+        TM_CHECK(fabs(R4[l][i] - best[i]) < 1e-10,
+                 "lane %d: el_best_rotation_near4 differs from el_best_rotation by %g",
+                 l,
+                 fabs(R4[l][i] - best[i]));
+      }
+      TM_CHECK(memcmp(R4[l], R4r[l], sizeof(R4[l])) == 0,
+               "fit %d: a different lane gave different bits",
+               l);
+    }
   }
   printf("test_rotation: all checks passed\n");
   return 0;

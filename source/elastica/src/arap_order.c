@@ -170,7 +170,8 @@ ElStatus el_arap_order_setup(ElArap *ar,
   ar->order = order;
   order = NULL;
   ar->order_bytes = (sizeof(int) + 6 * sizeof(double)) * (size_t)nv + sizeof(int) * (size_t)n +
-                    (sizeof(SuiteSparse_long) + sizeof(double)) * (size_t)W->nzmax;
+                    sizeof(SuiteSparse_long) * ((size_t)nv + 1) +
+                    (sizeof(SuiteSparse_long) + sizeof(double)) * (size_t)ar->Wl->nzmax;
 
 done:
   free(order);

@@ -240,9 +240,10 @@ void el_best_rotation(const double M[9], double R[9]);
  * wherever Newton does not converge to the maximum. R may not alias M; it may alias R0. */
 void el_best_rotation_near(const double M[9], const double R0[9], double R[9]);
 /* rotation.c: four el_best_rotation_near at once (SIMD lanes): R[l] from M[l] and R0[l].
- * Two Newton steps in every lane; a lane whose second step is not below the tolerance, or
- * whose H is not positive definite, is redone by el_best_rotation_near. The result of a lane
- * does not depend on the other lanes. R[l] may not alias M[l] or R0[l]. */
+ * Two Newton steps in every lane; a lane whose second step is not below the tolerance goes on
+ * in el_best_rotation_near from where the two steps got to if H stayed positive definite, else
+ * from R0[l]. The result of a lane does not depend on its lane or on the other lanes. R[l] may not
+ * alias M[l] or R0[l]. */
 void el_best_rotation_near4(const double *const M[4],
                             const double *const R0[4],
                             double *const R[4]);

@@ -13,8 +13,9 @@
  * y . s > 1e-12 |y| |s| (the curvature condition, with a margin for rounding), so H stays positive
  * definite and -H g is a descent direction. Each pair's update shares its pass over the vector
  * with the next pair's dot product (so a loop makes count + 1 passes, not 2 count), and a new
- * pair is measured as it is written (to a spare block). Every reduction is in el_dot's fixed
- * order, on one thread, so the result does not depend on the number of threads. Nothing here
+ * pair is measured as it is written (to a spare block). Every reduction runs on one thread in a
+ * fixed order (the loops' dot products in el_dot's, the push's three sums serially), so the
+ * result does not depend on the number of threads. Nothing here
  * allocates after el_lbfgs_init.
  */
 #include "solver.h"

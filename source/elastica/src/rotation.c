@@ -22,6 +22,8 @@
  * when the iteration ends there the result is el_best_rotation's (to round-off). When it does
  * not (H not positive definite, as at a start about 180 degrees away or for a rank-deficient M,
  * or no convergence within EL_ROT_NEWTON_STEPS steps) it falls back to el_best_rotation.
+ * el_best_rotation_near4 takes two steps in each of four lanes at once, and a lane that has
+ * not converged after them goes on here (so up to 2 + EL_ROT_NEWTON_STEPS steps).
  */
 #include "internal.h"
 #include "vec3.h"
@@ -183,8 +185,9 @@ static int reorthonormalize(double R[9])
 /* One Newton step at R (see the file comment): the step t solving H t = g, H = tr(B) I -
  * sym(B), B = R^T M, by the adjugate (one division). H counts as positive definite when the
  * pivots of its LDL^T, h00, m2 / h00 and det / m2 (m2 the leading 2 x 2 minor), all exceed
- * EL_ROT_PIVOT_TOL tr(H); the tests are written without the divisions. Returns 0 if H is not
- * positive definite. */
+ * EL_ROT_PIVOT_TOL tr(H) > 0; the tests are written without the divisions, which is the same
+ * once tr(H) > 0 is required (then h00 > 0 and m2 > 0; without it an H with two negative
+ * pivots and tr(H) <= 0 would pass). Returns 0 if H is not positive definite. */
 static int newton_step(const double M[9], const double R[9], double t[3])
 {
   double B[9];
@@ -204,7 +207,7 @@ static int newton_step(const double M[9], const double R[9], double t[3])
                a02 = h01 * h12 - h02 * h11, a11 = h00 * h22 - h02 * h02,
                a12 = h01 * h02 - h00 * h12, m2 = h00 * h11 - h01 * h01;
   const double det = h00 * a00 + h01 * a01 + h02 * a02;
-  if (!(h00 > tol) || !(m2 > tol * h00) || !(det > tol * m2)) {
+  if (!(tol > 0.0) || !(h00 > tol) || !(m2 > tol * h00) || !(det > tol * m2)) {
     return 0;
   }
   const double inv = 1.0 / det;
@@ -286,8 +289,14 @@ static inline __attribute__((always_inline)) void newton_step4(const ElDouble4 M
                   a02 = h01 * h12 - h02 * h11, a11 = h00 * h22 - h02 * h02,
                   a12 = h01 * h02 - h00 * h12, m2 = h00 * h11 - h01 * h01;
   const ElDouble4 det = h00 * a00 + h01 * a01 + h02 * a02;
-  *r_ok &= (h00 > tol) & (m2 > tol * h00) & (det > tol * m2);
-  const ElDouble4 inv = 1.0 / det;
+  const ElMask4 ok = (tol > 0.0) & (h00 > tol) & (m2 > tol * h00) & (det > tol * m2);
+  *r_ok &= ok;
+  /* 1 in the lanes that failed, so that no lane divides by zero (a collapsed 1-ring has
+   * M = 0): their results are discarded anyway, and a run with floating-point traps (Blender's
+   * --debug-fpe) must not stop on them */
+  const ElDouble4 one = {1.0, 1.0, 1.0, 1.0};
+  const ElDouble4 det_safe = (ElDouble4)(((ElMask4)det & ok) | ((ElMask4)one & ~ok));
+  const ElDouble4 inv = 1.0 / det_safe;
   /* w = t / 2 */
   const ElDouble4 w0 = 0.5 * ((a00 * g0 + a01 * g1 + a02 * g2) * inv),
                   w1 = 0.5 * ((a01 * g0 + a11 * g1 + a12 * g2) * inv),
@@ -313,8 +322,18 @@ static inline __attribute__((always_inline)) void newton_step4(const ElDouble4 M
   *r_ww = ww;
 }
 
-__attribute__((target_clones("avx2", "default"))) void el_best_rotation_near4(
-    const double *const M[4], const double *const R0[4], double *const R[4])
+/* An AVX2 clone beside the default one, picked at load time (an ifunc), where the compiler
+ * and the object format can do it: GCC or Clang on x86-64 ELF. Both clones do the same IEEE
+ * operations (the engine builds with -ffp-contract=off, so neither fuses a multiply-add). */
+#if defined(__x86_64__) && defined(__ELF__) && (defined(__GNUC__) || defined(__clang__))
+#  define EL_ROT_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#  define EL_ROT_CLONES
+#endif
+
+EL_ROT_CLONES void el_best_rotation_near4(const double *const M[4],
+                                          const double *const R0[4],
+                                          double *const R[4])
 {
   ElDouble4 m[9], r[9];
   for (int a = 0; a < 9; a++) {
