@@ -449,22 +449,37 @@ static void merit_gradient(const ElBind *b, const double *x, double *g)
   el_parallel_range(&b->threads, (long)b->sys.n, gradient_range, &cx);
 }
 
-/* b->sol = M^-1 b->rhs for a direction, the iterative solvers starting from zero. */
+/* b->sol = M^-1 b->rhs for a direction, the iterative solvers starting from zero (a direct
+ * solve overwrites b->sol). */
 static ElStatus solve_direction(ElBind *b, ElIterativeResult *res, ElError *err)
 {
-  memset(b->sol, 0, sizeof(double) * 3 * (size_t)b->sys.n);
+  if (!b->use_direct) {
+    memset(b->sol, 0, sizeof(double) * 3 * (size_t)b->sys.n);
+  }
   return el_bind_solve(b, b->rhs, b->sol, res, err);
 }
 
 /* The trial iterate ds->cand = ds->cur - b->sol, its rotations into ds->rot_cand; returns its
- * merit (local_step). */
-static double trial_step(ElBind *b, double *r_slack)
+ * merit (local_step), and in *r_step the longest move of an unknown vertex, max_i |sol_i|
+ * (max_step's measure, in the same pass). */
+static double trial_step(ElBind *b, double *r_slack, double *r_step)
 {
   ElDetailState *ds = &b->detail;
-  const size_t n3 = 3 * (size_t)b->sys.n;
-  for (size_t i = 0; i < n3; i++) {
-    ds->cand[i] = ds->cur[i] - b->sol[i];
+  const size_t n = (size_t)b->sys.n;
+  const double *sol = b->sol, *cur = ds->cur;
+  double *cand = ds->cand;
+  double step = 0.0;
+  for (size_t i = 0; i < n; i++) {
+    const double dx = sol[i], dy = sol[n + i], dz = sol[2 * n + i];
+    cand[i] = cur[i] - dx;
+    cand[n + i] = cur[n + i] - dy;
+    cand[2 * n + i] = cur[2 * n + i] - dz;
+    const double sq = dx * dx + dy * dy + dz * dz;
+    if (!(sq <= step)) {
+      step = sq;
+    }
   }
+  *r_step = sqrt(step);
   return local_step(b, ds->cand, ds->rot_cand, r_slack);
 }
 
@@ -509,9 +524,9 @@ static ElStatus quasi_newton(
     }
     el_lbfgs_second_loop(&ds->qn, b->sol);
     const double slope = -el_dot(ds->grad, b->sol, n3);
-    double merit_t = INFINITY, slack_t = 0.0;
+    double merit_t = INFINITY, slack_t = 0.0, step = INFINITY;
     if (slope < 0.0 || ds->qn.count == 0) {
-      merit_t = trial_step(b, &slack_t);
+      merit_t = trial_step(b, &slack_t, &step);
     }
     /* Armijo's condition, up to the merits' rounding (near a rigid motion the merit is the
      * rounding-level difference of much larger sums): twice the current merit's, not the
@@ -534,9 +549,8 @@ static ElStatus quasi_newton(
         return st;
       }
       count++;
-      merit_t = trial_step(b, &slack_t);
+      merit_t = trial_step(b, &slack_t, &step);
     }
-    const double step = max_step(b, ds->cand, ds->cur);
     if (!isfinite(step)) {
       return nonfinite_error(err);
     }
