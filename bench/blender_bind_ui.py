@@ -27,7 +27,6 @@ text editors, the status bar stays.
   its message names the stage the bind stopped in (the one whose progress call saw the
   cancel).
 """
-import ctypes
 import os
 import re
 import subprocess
@@ -38,7 +37,10 @@ import bpy
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(
+    0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tests", "blender"))
 from blender_bar import bar_obj, make_mesh  # noqa: E402
+from elastica_testlib import press_escape  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CLI = os.environ.get("ELASTICA_CLI", os.path.join(ROOT, "build", "elastica"))
@@ -93,19 +95,6 @@ def stage_of(f):
         if f < hi - 0.01:
             return name
     return "factorization"
-
-
-def press_escape():
-    x11 = ctypes.CDLL("libX11.so.6")
-    xtst = ctypes.CDLL("libXtst.so.6")
-    x11.XOpenDisplay.restype = ctypes.c_void_p
-    dpy = ctypes.c_void_p(x11.XOpenDisplay(None))
-    xtst.XTestFakeMotionEvent(dpy, -1, 400, 300, 0)
-    code = x11.XKeysymToKeycode(dpy, ctypes.c_ulong(0xFF1B))  # XK_Escape
-    xtst.XTestFakeKeyEvent(dpy, code, True, 0)
-    xtst.XTestFakeKeyEvent(dpy, code, False, 0)
-    x11.XFlush(dpy)
-    x11.XCloseDisplay(dpy)
 
 
 def build(nverts):

@@ -3,6 +3,7 @@
 Every test script calls `run(tests)`: each test is a function; a failing assertion prints the
 test's name and message and the script exits with status 1 (Blender's --python-exit-code).
 """
+import ctypes
 import math
 import os
 import subprocess
@@ -28,6 +29,24 @@ class TestFailure(AssertionError):
 def check(cond, msg):
     if not cond:
         raise TestFailure(msg)
+
+
+def press_escape():
+    """A real Esc key press and release on the X server (XTest), with the pointer over the
+    window so that Blender's window receives it (the bind-job test and
+    bench/blender_bind_ui.py)."""
+    x11 = ctypes.CDLL("libX11.so.6")
+    xtst = ctypes.CDLL("libXtst.so.6")
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    dpy = x11.XOpenDisplay(None)
+    check(dpy, "cannot open the X display")
+    dpy = ctypes.c_void_p(dpy)
+    xtst.XTestFakeMotionEvent(dpy, -1, 400, 300, 0)
+    code = x11.XKeysymToKeycode(dpy, ctypes.c_ulong(0xFF1B))  # XK_Escape
+    xtst.XTestFakeKeyEvent(dpy, code, True, 0)
+    xtst.XTestFakeKeyEvent(dpy, code, False, 0)
+    x11.XFlush(dpy)
+    x11.XCloseDisplay(dpy)
 
 
 def reset_scene():

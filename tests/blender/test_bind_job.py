@@ -10,7 +10,6 @@
   follows its object.
 tests/blender/run.sh runs it with a window (no --background); docs/images/bind_job_progress.png is
 such a screenshot."""
-import ctypes
 import os
 import re
 import sys
@@ -21,23 +20,6 @@ from elastica_testlib import *  # noqa: E402,F401,F403
 
 SHOT = os.path.join(ARTIFACTS, "bind_job_progress.png")
 state = {"step": "start", "t": 0.0, "ticks": [], "failed": None, "log": []}
-
-
-def press_escape():
-    """A real Esc key press and release on the X server (XTest), with the pointer over the
-    window so that Blender's window receives it."""
-    x11 = ctypes.CDLL("libX11.so.6")
-    xtst = ctypes.CDLL("libXtst.so.6")
-    x11.XOpenDisplay.restype = ctypes.c_void_p
-    dpy = x11.XOpenDisplay(None)
-    check(dpy, "cannot open the X display")
-    dpy = ctypes.c_void_p(dpy)
-    xtst.XTestFakeMotionEvent(dpy, -1, 400, 300, 0)
-    code = x11.XKeysymToKeycode(dpy, ctypes.c_ulong(0xFF1B))  # XK_Escape
-    xtst.XTestFakeKeyEvent(dpy, code, True, 0)
-    xtst.XTestFakeKeyEvent(dpy, code, False, 0)
-    x11.XFlush(dpy)
-    x11.XCloseDisplay(dpy)
 
 
 def build():
