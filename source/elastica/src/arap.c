@@ -178,8 +178,21 @@ ElStatus el_arap_setup(ElDetailState *ds,
   return EL_OK;
 }
 
+/* The weights and rest positions the local step reads: by slot where arap_order.c made
+ * slots, else by vertex. */
+static const cholmod_sparse *local_weights(const ElDetailState *ds)
+{
+  return ds->arap.Wl ? ds->arap.Wl : ds->arap.W;
+}
+
+static const double *local_rest(const ElDetailState *ds, const double *rest)
+{
+  return ds->arap.rest_l ? ds->arap.rest_l : rest;
+}
+
 typedef struct FitRange {
   const ElDetailState *ds;
+  const cholmod_sparse *W;
   const double *rest, *X, *prev_rot;
   double *out_rot;
 } FitRange;
@@ -189,7 +202,7 @@ typedef struct FitRange {
 static double covariance(const FitRange *cx, long v, double M[9])
 {
   const ElDetailState *ds = cx->ds;
-  const cholmod_sparse *W = ds->arap.Wl ? ds->arap.Wl : ds->arap.W;
+  const cholmod_sparse *W = cx->W;
   const SuiteSparse_long *Wp = W->p, *Wi = W->i;
   const double *Wx = W->x;
   const double smoothing = ds->arap.smoothing;
@@ -270,7 +283,7 @@ double el_arap_fit_rotations(const ElDetailState *ds,
                              double *out_rot,
                              double *r_scale)
 {
-  FitRange cx = {ds, ds->arap.rest_l ? ds->arap.rest_l : rest, X, prev_rot, out_rot};
+  FitRange cx = {ds, local_weights(ds), local_rest(ds, rest), X, prev_rot, out_rot};
   el_parallel_range_weighted(threads, ds->num_verts, EL_ARAP_FIT_WEIGHT, fit_range, &cx);
   const size_t nvs = (size_t)ds->num_verts;
   double energy = 0.0, scale = 0.0;
@@ -284,6 +297,7 @@ double el_arap_fit_rotations(const ElDetailState *ds,
 
 typedef struct CorrRange {
   ElDetailState *ds;
+  const cholmod_sparse *W;
   const double *rest;
   double scale;
 } CorrRange;
@@ -292,7 +306,7 @@ static void correction_range(void *ctx, long lo, long hi)
 {
   const CorrRange *cx = ctx;
   const ElDetailState *ds = cx->ds;
-  const cholmod_sparse *W = ds->arap.Wl ? ds->arap.Wl : ds->arap.W;
+  const cholmod_sparse *W = cx->W;
   const SuiteSparse_long *Wp = W->p, *Wi = W->i;
   const double *Wx = W->x;
   const size_t nvs = (size_t)ds->num_verts;
@@ -333,6 +347,6 @@ void el_arap_correction(ElDetailState *ds,
                         const double *rest,
                         double scale)
 {
-  CorrRange cx = {ds, ds->arap.rest_l ? ds->arap.rest_l : rest, scale};
+  CorrRange cx = {ds, local_weights(ds), local_rest(ds, rest), scale};
   el_parallel_range_weighted(threads, ds->num_verts, EL_ARAP_RHS_WEIGHT, correction_range, &cx);
 }

@@ -294,7 +294,6 @@ ElStatus el_detail_setup(ElDetailState *ds,
     goto fail;
   }
   ds->stop_distance = params->detail_tolerance * active_bbox_diagonal(part, rest);
-  el_parallel_start(); /* so that the first deform allocates nothing */
   ds->have_warm = 0;
   *r_A = A;
   *r_K = K;
@@ -460,26 +459,15 @@ static ElStatus solve_direction(ElBind *b, ElIterativeResult *res, ElError *err)
 }
 
 /* The trial iterate ds->cand = ds->cur - b->sol, its rotations into ds->rot_cand; returns its
- * merit (local_step), and in *r_step the longest move of an unknown vertex, max_i |sol_i|
- * (max_step's measure, in the same pass). */
+ * merit (local_step), and in *r_step its longest move from ds->cur (max_step). */
 static double trial_step(ElBind *b, double *r_slack, double *r_step)
 {
   ElDetailState *ds = &b->detail;
-  const size_t n = (size_t)b->sys.n;
-  const double *sol = b->sol, *cur = ds->cur;
-  double *cand = ds->cand;
-  double step = 0.0;
-  for (size_t i = 0; i < n; i++) {
-    const double dx = sol[i], dy = sol[n + i], dz = sol[2 * n + i];
-    cand[i] = cur[i] - dx;
-    cand[n + i] = cur[n + i] - dy;
-    cand[2 * n + i] = cur[2 * n + i] - dz;
-    const double sq = dx * dx + dy * dy + dz * dz;
-    if (!(sq <= step)) {
-      step = sq;
-    }
+  const size_t n3 = 3 * (size_t)b->sys.n;
+  for (size_t i = 0; i < n3; i++) {
+    ds->cand[i] = ds->cur[i] - b->sol[i];
   }
-  *r_step = sqrt(step);
+  *r_step = max_step(b, ds->cand, ds->cur);
   return local_step(b, ds->cand, ds->rot_cand, r_slack);
 }
 
