@@ -18,9 +18,14 @@
  * --expect-ratio MODE REF F unless MODE's rigidity error is at most F times REF's.
  * tests/detail/CMakeLists.txt uses them with CGAL's figures recorded there.
  *
+ * --write-positions DIR writes each mode's result to DIR/MODE.pos (3 doubles a vertex, this
+ * machine's byte order); --reference FILE prints each result's largest and root-mean-square
+ * distance from such a file (say a converged run's), over the bounding-box diagonal.
+ *
  *   elastica_detail_bench MESH.off [--up x|y|z] [--axis x|y|z] [--angle DEG]
  *       [--iterations N] [--write-roles FILE] [--measure DEFORMED.off] [--modes LIST]
  *       [--start identity|linear] (ElParams.detail_start)
+ *       [--write-positions DIR] [--reference FILE]
  *       [--expect MODE MAX]... [--expect-volume MODE TOL]...
  */
 #include "elastica.h"
@@ -47,7 +52,9 @@ typedef struct Setup {
   double tolerance; /* detail_tolerance; 0 (default): run exactly `iterations` */
   double smoothing; /* rotation_smoothing; < 0 (default): the engine's default */
   const char *roles_out, *measure_in, *modes;
-  int linear_start; /* --start linear: ElParams.detail_start LINEAR */
+  const char *reference;     /* --reference FILE: positions (3 doubles a vertex) to compare with */
+  const char *positions_out; /* --write-positions DIR: each mode's result as DIR/MODE.pos */
+  int linear_start;          /* --start linear: ElParams.detail_start LINEAR */
   Expect expect[MAX_EXPECT];
   int num_expect;
 } Setup;
@@ -90,6 +97,63 @@ static void make_region(
   R[3 * j + k] = -sa;
   R[3 * k + j] = sa;
   R[3 * k + k] = ca;
+}
+
+/* Writes n doubles to path (the machine's byte order); reports a failure on stderr. */
+static void write_positions(const char *path, const double *x, size_t n)
+{
+  FILE *f = fopen(path, "wb");
+  if (f == NULL || fwrite(x, sizeof(double), n, f) != n) {
+    perror(path);
+  }
+  if (f != NULL) {
+    fclose(f);
+  }
+}
+
+/* Prints the largest and the root-mean-square distance of co from the positions in path (as
+ * write_positions writes them, for the same mesh), both over the rest mesh's bounding-box
+ * diagonal; a file of another size is refused. */
+static void print_distance(const CliMesh *m, const double *co, const char *path)
+{
+  const size_t n3 = 3 * (size_t)m->num_verts;
+  FILE *f = fopen(path, "rb");
+  double *ref = malloc(sizeof(double) * n3);
+  long size = -1;
+  if (f != NULL && fseek(f, 0, SEEK_END) == 0) {
+    size = ftell(f);
+    rewind(f);
+  }
+  if (f == NULL || ref == NULL || size != (long)(sizeof(double) * n3) ||
+      fread(ref, sizeof(double), n3, f) != n3) {
+    printf("  %s: not %zu positions of this mesh\n", path, n3 / 3);
+  }
+  else {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double worst = 0.0, sum = 0.0;
+    for (int v = 0; v < m->num_verts; v++) {
+      double d2 = 0.0;
+      for (int k = 0; k < 3; k++) {
+        lo[k] = fmin(lo[k], m->co[3 * v + k]);
+        hi[k] = fmax(hi[k], m->co[3 * v + k]);
+        const double d = co[3 * v + k] - ref[3 * v + k];
+        d2 += d * d;
+      }
+      worst = fmax(worst, d2);
+      sum += d2;
+    }
+    const double diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) +
+                             (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                             (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    printf("  distance to %s: largest %.3e, rms %.3e of the diagonal\n",
+           path,
+           sqrt(worst) / diag,
+           sqrt(sum / m->num_verts) / diag);
+  }
+  if (f != NULL) {
+    fclose(f);
+  }
+  free(ref);
 }
 
 /* Prints the measures; returns the number of failed expectations (1 if measuring failed). */
@@ -142,7 +206,7 @@ int main(int argc, char **argv)
     fprintf(stderr,
             "usage: %s MESH [--up z] [--axis x] [--angle 90] [--iterations 50] "
             "[--write-roles FILE] [--measure DEFORMED] [--modes linear,membrane,dend,"
-            "arap,srarap] [--start identity|linear]\n",
+            "arap,srarap] [--start identity|linear] [--write-positions DIR] [--reference FILE]\n",
             argv[0]);
     return 2;
   }
@@ -191,6 +255,12 @@ int main(int argc, char **argv)
     }
     else if (!strcmp(argv[a], "--measure")) {
       s.measure_in = argv[a + 1];
+    }
+    else if (!strcmp(argv[a], "--reference")) {
+      s.reference = argv[a + 1];
+    }
+    else if (!strcmp(argv[a], "--write-positions")) {
+      s.positions_out = argv[a + 1];
     }
     else if (!strcmp(argv[a], "--modes")) {
       s.modes = argv[a + 1];
@@ -311,6 +381,14 @@ int main(int argc, char **argv)
       rigidity[q] = me.rigidity_error;
     }
     failed += print_measure(&s, modes[q].name, &in, out, bind_s, dt / it, info.detail_iterations);
+    if (s.reference != NULL) {
+      print_distance(&m, out, s.reference);
+    }
+    if (s.positions_out != NULL) {
+      char path[512];
+      snprintf(path, sizeof(path), "%s/%s.pos", s.positions_out, modes[q].name);
+      write_positions(path, out, n3);
+    }
     const char *dump = getenv("DETAIL_DUMP");
     if (dump) {
       char path[512];
