@@ -20,6 +20,10 @@
  *     1e-9 of the diagonal, from the linear start too and in a second, warm-started deform
  *     (the fits and the solves are the same; only the merit's sum, and so the step scale, is
  *     rounded differently).
+ *  7. ARAP's solves read the factor in single precision, and only ARAP's (DEND, SR-ARAP and
+ *     the linear energy stay in double); against double solves its result after 20
+ *     iterations moves by at most 1e-5 of the diagonal and its converged result by at most
+ *     1e-9 (hard and soft): the iteration's gradient is exact.
  * 1-3 run from both cold starts (detail_start IDENTITY and LINEAR), and with either a deform
  * after el_bind_reset_warm_start equals the first deform of a fresh handle bitwise (the result
  * does not depend on what the handle deformed before).
@@ -388,6 +392,10 @@ static void test_vertex_order(void)
       p.detail_iterations = 20;
       p.detail_tolerance = 1e-300;
       ElBind *b = bt_bind(&m, &p, "own order"), *bs = bt_bind(&s, &p, "shuffled order");
+      /* the solves in double: the single-precision factor's rounding differs with the
+       * numbering (test_single_precision checks that precision on its own) */
+      el_supernodal_use_double(&b->direct.super);
+      el_supernodal_use_double(&bs->direct.super);
       TM_CHECK(bs->detail.arap.order != NULL,
                "the shuffled bar did not get the local step's own order");
       ElDeformInfo info, info_s;
@@ -438,9 +446,71 @@ static void test_vertex_order(void)
   tm_free(&m);
 }
 
+/* 7. ARAP's solves read the factor in single precision (el_supernodal_use_single), only ARAP's:
+ * DEND's, SR-ARAP's and the linear energy's binds keep double. Against the same bind in
+ * double, ARAP's result after 20 iterations moves by at most 1e-5 of the diagonal, and the
+ * converged result (steps below 1e-13 of the diagonal) by at most 1e-9: the gradient is exact,
+ * so the float preconditioner changes the path, not the minimum. Hard and soft. */
+static void test_single_precision(void)
+{
+  TmMesh m = tm_box_bar(120, 10, 10, 6.0, 0.5, 0.5);
+  tm_jitter(&m, 0.01, 7u);
+  bt_roles_by_x(&m, 0.3, 5.7);
+  const int nv = m.num_verts;
+  const double diag = bt_bbox_diag(&m);
+  const double center[3] = {5.85, 0.25, 0.25}, axis[3] = {0.0, 1.0, 0.0};
+  double *targets = bt_targets_rotated(&m, center, axis, PI / 2, NULL);
+  double *out = bt_doubles(3 * (size_t)nv), *out_d = bt_doubles(3 * (size_t)nv);
+  const ElDetail others[3] = {EL_DETAIL_NONE, EL_DETAIL_DEND, EL_DETAIL_SR_ARAP};
+  for (int q = 0; q < 3; q++) {
+    ElParams p;
+    el_params_default(&p);
+    p.detail = others[q];
+    ElBind *b = bt_bind(&m, &p, "other mode");
+    TM_CHECK(b->direct.super.L != NULL, "the bar's factor should take the supernodal solve");
+    TM_CHECK(b->direct.super.single == NULL, "detail %d: the solves should stay in double", q);
+    el_bind_free(b);
+  }
+  for (int c = 0; c < EL_CONSTRAINT_COUNT; c++) {
+    for (int converged = 0; converged < 2; converged++) {
+      ElParams p;
+      el_params_default(&p);
+      p.detail = EL_DETAIL_ARAP;
+      p.constraint = (ElConstraintMode)c;
+      p.detail_iterations = converged ? 3000 : 20;
+      p.detail_tolerance = converged ? 1e-13 : 1e-300;
+      ElBind *b = bt_bind(&m, &p, "single"), *bd = bt_bind(&m, &p, "double");
+      TM_CHECK(b->direct.super.single != NULL, "ARAP's solves should read single precision");
+      el_supernodal_use_double(&bd->direct.super);
+      ElDeformInfo info, info_d;
+      bt_deform(b, targets, out, &info, "single");
+      bt_deform(bd, targets, out_d, &info_d, "double");
+      const double d = bt_max_diff(out, out_d, nv) / diag;
+      printf(
+          "ARAP %s, %s: single against double precision solves %.3e x diag (%d and %d "
+          "iterations)\n",
+          c ? "soft" : "hard",
+          converged ? "converged" : "20 iterations",
+          d,
+          info.detail_iterations,
+          info_d.detail_iterations);
+      TM_CHECK(!converged || (info.detail_iterations < 3000 && info_d.detail_iterations < 3000),
+               "did not converge");
+      TM_CHECK(d <= (converged ? 1e-9 : 1e-5), "single precision moved the result by %.3e", d);
+      el_bind_free(b);
+      el_bind_free(bd);
+    }
+  }
+  free(targets);
+  free(out);
+  free(out_d);
+  tm_free(&m);
+}
+
 int main(void)
 {
   test_vertex_order();
+  test_single_precision();
   test_measure_scale();
   for (int start = 0; start < EL_DETAIL_START_COUNT; start++) {
     g_start = (ElDetailStart)start;

@@ -14,6 +14,11 @@
  *  4b. the elimination tree splits into two ranges below its top (two unconnected grids:
  *     a forest, split with an empty top), and the solve on two threads gives the same bits
  *     as on one;
+ *  4c. with the values in single precision (el_supernodal_use_single): the same bits as the
+ *     double solve with a copy of the factor rounded to float (L~), a relative residual of at
+ *     most 1e-5 against A (the exact solve of L~ L~^T: a few float roundings whatever the
+ *     condition) and above 1e-12 (the float values are read), the same bits in place and on
+ *     two threads, and back in double the double solve's bits;
  *  5. a simplicial factor (CHOLMOD told so before the factorization) does not take the
  *     path and is solved by CHOLMOD, with the same checks;
  *  6. no split where it would not pay or cannot be: a lopsided forest (a 12 x 12 grid beside
@@ -319,6 +324,60 @@ static void check_case(const Case *c)
          scale,
          res,
          err0);
+
+  /* 5. the single-precision values (el_supernodal_use_single): the exact solve of L~ L~^T, L~
+   * the factor rounded to float, so a relative residual of a few float roundings whatever
+   * the condition, but above double's (the float values are the ones read); the same bits
+   * in place and on two threads; back in double, the double solve's bits */
+  if (c->expect_super) {
+    TM_CHECK(el_supernodal_use_single(&d.super), "%s: single-precision copy", c->name);
+    double *xs = malloc(sizeof(double) * 3 * n);
+    TM_CHECK(xs != NULL, "allocate");
+    TM_STATUS(el_direct_solve(&d, b, xs, &cc, &err), EL_OK);
+    const double res_single = relative_residual(A, xs, b);
+    TM_CHECK(res_single <= 1e-5 && res_single > 1e-12,
+             "%s: single precision: relative residual %.3g",
+             c->name,
+             res_single);
+    /* the same bits as the double solve with a copy of the factor rounded to float */
+    cholmod_factor *Lr = cholmod_l_copy_factor(d.L, &cc);
+    TM_CHECK(Lr != NULL, "copy the factor");
+    double *lx = Lr->x;
+    for (size_t i = 0; i < (size_t)Lr->xsize; i++) {
+      lx[i] = (double)(float)lx[i];
+    }
+    ElSupernodal rounded;
+    memset(&rounded, 0, sizeof(rounded));
+    TM_CHECK(el_supernodal_init(&rounded, Lr), "supernodal solve of the rounded factor");
+    el_supernodal_solve3(&rounded, NULL, b, same);
+    TM_CHECK(memcmp(same, xs, sizeof(double) * 3 * n) == 0,
+             "%s: single precision: not the bits of the rounded factor's double solve",
+             c->name);
+    el_supernodal_free(&rounded);
+    cholmod_l_free_factor(&Lr, &cc);
+    if (split) {
+      ElThreads two;
+      el_threads_init(&two);
+      two.loop_threads = 2;
+      two.parallel_min = 0;
+      el_supernodal_solve3(&d.super, &two, b, same);
+      TM_CHECK(memcmp(same, xs, sizeof(double) * 3 * n) == 0,
+               "%s: single precision, two threads: not the same bits",
+               c->name);
+    }
+    memcpy(same, b, sizeof(double) * 3 * n);
+    TM_STATUS(el_direct_solve(&d, same, same, &cc, &err), EL_OK);
+    TM_CHECK(memcmp(same, xs, sizeof(double) * 3 * n) == 0,
+             "%s: single precision, in place: not the same bits",
+             c->name);
+    el_supernodal_use_double(&d.super);
+    TM_STATUS(el_direct_solve(&d, b, same, &cc, &err), EL_OK);
+    TM_CHECK(memcmp(same, x, sizeof(double) * 3 * n) == 0,
+             "%s: back in double: not the double solve's bits",
+             c->name);
+    printf("  single precision: relative residual %.3g (double %.3g)\n", res_single, res);
+    free(xs);
+  }
 
   cholmod_l_free_dense(&B, &cc);
   cholmod_l_free_dense(&X, &cc);

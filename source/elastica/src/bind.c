@@ -327,6 +327,12 @@ static ElStatus bind_build(
   if (st != EL_OK) {
     goto fail;
   }
+  /* ARAP's solves precondition its quasi-Newton iteration, whose gradient is exact: they read
+   * the factor in single precision, half the bytes (el_supernodal_use_single; where that
+   * fails they stay in double) */
+  if (b->use_detail && b->use_direct && el_detail_uses_quasi_newton(&b->detail)) {
+    el_supernodal_use_single(&b->direct.super);
+  }
   b->info.factor_seconds = el_now_seconds() - t1;
   b->info.operator_seconds = t1 - t0;
   BIND_STEP(EL_STAGE_FACTORIZATION, 1.0);

@@ -155,7 +155,7 @@ static ElStatus alloc_common(
 
 /* Whether the deform iterates by quasi-Newton: where the local step minimizes the merit for
  * the positions (ARAP, and SR-ARAP without smoothing), so that its gradient is M x - rhs. */
-static int uses_quasi_newton(const ElDetailState *ds)
+int el_detail_uses_quasi_newton(const ElDetailState *ds)
 {
   return ds->mode != EL_DETAIL_DEND && ds->arap.smoothing == 0.0;
 }
@@ -169,7 +169,7 @@ static ElStatus alloc_acceleration(ElDetailState *ds,
   const size_t n = (size_t)(soft ? part->num_active : part->num_free);
   const size_t n3 = 3 * (n > 0 ? n : 1);
   ElStatus st = EL_OK;
-  if (uses_quasi_newton(ds)) {
+  if (el_detail_uses_quasi_newton(ds)) {
     st = el_lbfgs_init(&ds->qn, EL_DETAIL_QN_DEPTH, n3, err);
     if (st != EL_OK) {
       return st;
@@ -704,8 +704,8 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
     }
   }
   if (count < ds->max_outer && !done) {
-    st = uses_quasi_newton(ds) ? quasi_newton(b, res, &count, merit, slack, err) :
-                                 accelerated_alternation(b, res, &count, merit, err);
+    st = el_detail_uses_quasi_newton(ds) ? quasi_newton(b, res, &count, merit, slack, err) :
+                                           accelerated_alternation(b, res, &count, merit, err);
     if (st != EL_OK) {
       return st;
     }

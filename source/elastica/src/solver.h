@@ -199,6 +199,8 @@ int el_dissect_order(const cholmod_sparse *M,
 
 typedef struct ElSupernodal {
   const cholmod_factor *L; /* borrowed; NULL when not set up */
+  float *single;           /* L's values in single precision (el_supernodal_use_single), or NULL:
+                            * the solves read L's own values */
   double *work;            /* 3 n: P b, coordinates interleaved */
   double *gather;          /* 2 x 3 x stride: one supernode's rows, per coordinate, per range */
   size_t stride;           /* the most rows of a supernode */
@@ -216,6 +218,14 @@ int el_supernodal_applies(const cholmod_factor *L);
 /* Allocates the workspaces for L (which must outlive s); 0 when out of memory. */
 int el_supernodal_init(ElSupernodal *s, const cholmod_factor *L);
 void el_supernodal_free(ElSupernodal *s);
+/* From now on the solves read a single-precision copy of L's values (made here; the
+ * arithmetic stays in double): A^-1 is then replaced by the exact inverse of a symmetric
+ * positive definite matrix within float's rounding of A, half the bytes a solve reads. For
+ * solves that are a preconditioner only (ARAP's quasi-Newton directions, detail.c). Returns 0,
+ * and the solves stay in double, when out of memory or when a value does not fit a float. */
+int el_supernodal_use_single(ElSupernodal *s);
+/* Back to L's own values (frees the copy; the tests compare the two precisions). */
+void el_supernodal_use_double(ElSupernodal *s);
 /* x = A^-1 b for the n x 3 column-major b (A = L L^T with L's permutation), the two ranges
  * on two threads where threads allow it (threads NULL: one thread; the bits are the same);
  * allocates nothing. b and x may be the same array. */
@@ -451,6 +461,9 @@ ElStatus el_detail_setup(ElDetailState *ds,
                          cholmod_common *cc,
                          ElError *err);
 void el_detail_free(ElDetailState *ds, cholmod_common *cc);
+/* 1 where a detail mode's deform iterates by quasi-Newton (detail.c): its gradient is exact
+ * and the bind's solves are only the iteration's preconditioner. */
+int el_detail_uses_quasi_newton(const ElDetailState *ds);
 
 /* dend.c: mu and d0 from the Laplacian L (read only), the rigidity weights W (arap.c), and
  * r_K = A + strength W (caller frees). */

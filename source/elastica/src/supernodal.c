@@ -28,9 +28,20 @@
  * own columns). The split and every operation's order depend on the factor alone, so the
  * result is the same bits on one thread or two, on every machine; it differs from
  * cholmod_l_solve2's only by rounding (test_supernodal compares the two).
+ *
+ * Single precision (el_supernodal_use_single): the solve is bound by the bytes of the factor
+ * it reads (4.8 M values, 38 MB, twice a solve at 100k vertices), so where a solve only
+ * preconditions an iteration whose gradient is computed exactly (ARAP's quasi-Newton
+ * directions), the passes read a float copy of the values instead, widened to double as they
+ * are read: half the bytes. Such a solve is the exact solve (up to double rounding) of
+ * L~ L~^T with L~ the factor rounded to float, which is symmetric positive definite, so every
+ * direction is still a descent direction. supernodal_kernels.h holds the two passes, compiled
+ * once for each value type.
  */
 #include "solver.h"
 
+#include <float.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -202,8 +213,56 @@ int el_supernodal_init(ElSupernodal *s, const cholmod_factor *L)
   return 1;
 }
 
+int el_supernodal_use_single(ElSupernodal *s)
+{
+  const cholmod_factor *L = s->L;
+  const size_t count = L != NULL ? (size_t)L->xsize : 0;
+  if (L == NULL || s->single != NULL) {
+    return L != NULL;
+  }
+  float *single = malloc(sizeof(float) * (count > 0 ? count : 1));
+  if (single == NULL) {
+    return 0;
+  }
+  const double *x = L->x;
+  int fits = 1;
+  for (size_t i = 0; i < count; i++) {
+    /* converting a double beyond float's range is undefined: checked first */
+    const int in_range = fabs(x[i]) <= FLT_MAX;
+    single[i] = in_range ? (float)x[i] : 0.0f;
+    fits &= in_range;
+  }
+  /* the diagonal must stay positive (an off-diagonal value below float's range may become 0:
+   * L~ L~^T stays positive definite) */
+  const SuiteSparse_long *Super = L->super, *Pi = L->pi, *Px = L->px;
+  for (size_t k = 0; k < L->nsuper && fits; k++) {
+    const SuiteSparse_long nscol = Super[k + 1] - Super[k], nsrow = Pi[k + 1] - Pi[k];
+    for (SuiteSparse_long j = 0; j < nscol; j++) {
+      fits &= single[Px[k] + j * nsrow + j] > 0.0f;
+    }
+  }
+  if (!fits) {
+    /* out of float's range (a factor of a badly scaled system): the solves stay in double */
+    free(single);
+    return 0;
+  }
+  s->single = single;
+  s->bytes += sizeof(float) * count;
+  return 1;
+}
+
+void el_supernodal_use_double(ElSupernodal *s)
+{
+  if (s->single != NULL) {
+    s->bytes -= sizeof(float) * (size_t)s->L->xsize;
+    free(s->single);
+    s->single = NULL;
+  }
+}
+
 void el_supernodal_free(ElSupernodal *s)
 {
+  free(s->single);
   free(s->work);
   free(s->gather);
   free(s->top_update);
@@ -245,123 +304,45 @@ static void scatter_rows(double *w,
   }
 }
 
-/* The group of columns from j of a supernode's values Lx (nsrow x nscol, column-major): c[q]
- * is column j + q; a short last group's unused entries point at column j (their
- * multipliers are 0). Returns the group's size. */
-static SuiteSparse_long column_group(const double *Lx,
-                                     SuiteSparse_long nsrow,
-                                     SuiteSparse_long nscol,
-                                     SuiteSparse_long j,
-                                     const double *c[EL_SUPERNODAL_GROUP])
-{
-  const SuiteSparse_long jb = nscol - j < EL_SUPERNODAL_GROUP ? nscol - j : EL_SUPERNODAL_GROUP;
-  for (SuiteSparse_long q = 0; q < EL_SUPERNODAL_GROUP; q++) {
-    c[q] = Lx + (j + (q < jb ? q : 0)) * nsrow;
-  }
-  return jb;
-}
+#define EL_SN_CAT(a, b) a##b
+#define EL_SN_PASTE(a, b) EL_SN_CAT(a, b)
 
-/* L y = w in place for the supernodes [lo, hi), in order (rows from top_col on: top). Per
- * supernode, for each group of columns: the group's triangle solved, then every row below
- * the group updated by the group's columns (subtracted one column after another, so the
- * rounding is that of the column-by-column solve). */
-static void forward(const cholmod_factor *L,
+#define EL_SN_VALUE double
+#define EL_SN_FN(name) EL_SN_PASTE(name, _double)
+#include "supernodal_kernels.h"
+#undef EL_SN_FN
+#undef EL_SN_VALUE
+
+#define EL_SN_VALUE float
+#define EL_SN_FN(name) EL_SN_PASTE(name, _single)
+#include "supernodal_kernels.h"
+#undef EL_SN_FN
+#undef EL_SN_VALUE
+
+/* The forward pass over [lo, hi) with the values the solve uses. */
+static void forward(const ElSupernodal *s,
                     size_t lo,
                     size_t hi,
                     double *w,
                     double *loc,
-                    size_t stride,
                     SuiteSparse_long top_col,
                     double *top)
 {
-  const SuiteSparse_long *Super = L->super, *Pi = L->pi, *Px = L->px, *Ls = L->s;
-  const double *Lall = L->x;
-  double *l0 = loc, *l1 = loc + stride, *l2 = loc + 2 * stride;
-  for (size_t k = lo; k < hi; k++) {
-    const SuiteSparse_long nscol = Super[k + 1] - Super[k], nsrow = Pi[k + 1] - Pi[k];
-    const SuiteSparse_long *rows = Ls + Pi[k];
-    const double *Lx = Lall + Px[k]; /* nsrow x nscol, column-major */
-    gather_rows(w, rows, nsrow, loc, stride, top_col, top);
-    for (SuiteSparse_long j = 0; j < nscol; j += EL_SUPERNODAL_GROUP) {
-      const double *c[EL_SUPERNODAL_GROUP];
-      const SuiteSparse_long jb = column_group(Lx, nsrow, nscol, j, c);
-      double y0[EL_SUPERNODAL_GROUP] = {0}, y1[EL_SUPERNODAL_GROUP] = {0},
-             y2[EL_SUPERNODAL_GROUP] = {0};
-      for (SuiteSparse_long q = 0; q < jb; q++) {
-        const double d = c[q][j + q];
-        y0[q] = l0[j + q] / d;
-        y1[q] = l1[j + q] / d;
-        y2[q] = l2[j + q] / d;
-        l0[j + q] = y0[q];
-        l1[j + q] = y1[q];
-        l2[j + q] = y2[q];
-        for (SuiteSparse_long r = q + 1; r < jb; r++) {
-          l0[j + r] -= c[q][j + r] * y0[q];
-          l1[j + r] -= c[q][j + r] * y1[q];
-          l2[j + r] -= c[q][j + r] * y2[q];
-        }
-      }
-      /* the unused columns of a short last group have y = 0: subtracting 0 * L changes
-       * nothing (L is finite) */
-      for (SuiteSparse_long i = j + jb; i < nsrow; i++) {
-        double t0 = l0[i], t1 = l1[i], t2 = l2[i];
-        for (int q = 0; q < EL_SUPERNODAL_GROUP; q++) {
-          t0 -= c[q][i] * y0[q];
-          t1 -= c[q][i] * y1[q];
-          t2 -= c[q][i] * y2[q];
-        }
-        l0[i] = t0;
-        l1[i] = t1;
-        l2[i] = t2;
-      }
-    }
-    scatter_rows(w, rows, nsrow, loc, stride, top_col, top);
+  if (s->single != NULL) {
+    forward_single(s->L, s->single, lo, hi, w, loc, s->stride, top_col, top);
+  }
+  else {
+    forward_double(s->L, s->L->x, lo, hi, w, loc, s->stride, top_col, top);
   }
 }
 
-/* L^T x = w in place for the supernodes [lo, hi), in reverse order, and in each the groups
- * of columns last first: the group's dot products with the rows below it, then the group's
- * triangle. Reads the rows of later supernodes, writes only its own columns. */
-static void backward(
-    const cholmod_factor *L, size_t lo, size_t hi, double *w, double *loc, size_t stride)
+static void backward(const ElSupernodal *s, size_t lo, size_t hi, double *w, double *loc)
 {
-  const SuiteSparse_long *Super = L->super, *Pi = L->pi, *Px = L->px, *Ls = L->s;
-  const double *Lall = L->x;
-  const SuiteSparse_long none = (SuiteSparse_long)L->n;
-  double *l0 = loc, *l1 = loc + stride, *l2 = loc + 2 * stride;
-  for (size_t k = hi; k-- > lo;) {
-    const SuiteSparse_long nscol = Super[k + 1] - Super[k], nsrow = Pi[k + 1] - Pi[k];
-    const SuiteSparse_long *rows = Ls + Pi[k];
-    const double *Lx = Lall + Px[k];
-    gather_rows(w, rows, nsrow, loc, stride, none, NULL);
-    const SuiteSparse_long last = (nscol - 1) / EL_SUPERNODAL_GROUP * EL_SUPERNODAL_GROUP;
-    for (SuiteSparse_long j = last; j >= 0; j -= EL_SUPERNODAL_GROUP) {
-      const double *c[EL_SUPERNODAL_GROUP];
-      const SuiteSparse_long jb = column_group(Lx, nsrow, nscol, j, c);
-      double s0[EL_SUPERNODAL_GROUP] = {0}, s1[EL_SUPERNODAL_GROUP] = {0},
-             s2[EL_SUPERNODAL_GROUP] = {0};
-      for (SuiteSparse_long i = j + jb; i < nsrow; i++) {
-        const double x0 = l0[i], x1 = l1[i], x2 = l2[i];
-        for (int q = 0; q < EL_SUPERNODAL_GROUP; q++) {
-          s0[q] += c[q][i] * x0;
-          s1[q] += c[q][i] * x1;
-          s2[q] += c[q][i] * x2;
-        }
-      }
-      for (SuiteSparse_long q = jb; q-- > 0;) {
-        double t0 = l0[j + q] - s0[q], t1 = l1[j + q] - s1[q], t2 = l2[j + q] - s2[q];
-        for (SuiteSparse_long r = q + 1; r < jb; r++) {
-          t0 -= c[q][j + r] * l0[j + r];
-          t1 -= c[q][j + r] * l1[j + r];
-          t2 -= c[q][j + r] * l2[j + r];
-        }
-        const double d = c[q][j + q];
-        l0[j + q] = t0 / d;
-        l1[j + q] = t1 / d;
-        l2[j + q] = t2 / d;
-      }
-    }
-    scatter_rows(w, rows, nscol, loc, stride, none, NULL);
+  if (s->single != NULL) {
+    backward_single(s->L, s->single, lo, hi, w, loc, s->stride);
+  }
+  else {
+    backward_double(s->L, s->L->x, lo, hi, w, loc, s->stride);
   }
 }
 
@@ -381,15 +362,14 @@ static void range_task(void *ctx, long lo, long hi)
     const size_t first = i == 0 ? 0 : s->a_end, end = i == 0 ? s->a_end : s->b_end;
     double *loc = s->gather + (size_t)i * 3 * s->stride;
     if (t->backward) {
-      backward(L, first, end, s->work, loc, s->stride);
+      backward(s, first, end, s->work, loc);
     }
     else {
-      forward(L,
+      forward(s,
               first,
               end,
               s->work,
               loc,
-              s->stride,
               (SuiteSparse_long)s->top_col,
               s->top_update + (size_t)i * 3 * ntop);
     }
@@ -433,13 +413,13 @@ void el_supernodal_solve3(ElSupernodal *s, const ElThreads *threads, const doubl
     for (size_t i = 0; i < 3 * ntop; i++) {
       wt[i] = (wt[i] + ta[i]) + tb[i];
     }
-    forward(L, s->b_end, ns, w, s->gather, s->stride, none, NULL);
-    backward(L, s->b_end, ns, w, s->gather, s->stride);
+    forward(s, s->b_end, ns, w, s->gather, none, NULL);
+    backward(s, s->b_end, ns, w, s->gather);
     run_ranges(s, threads, 1);
   }
   else {
-    forward(L, 0, ns, w, s->gather, s->stride, none, NULL);
-    backward(L, 0, ns, w, s->gather, s->stride);
+    forward(s, 0, ns, w, s->gather, none, NULL);
+    backward(s, 0, ns, w, s->gather);
   }
   for (size_t k = 0; k < n; k++) {
     const size_t p = (size_t)Perm[k];
