@@ -15,9 +15,10 @@
  * (bench/README.md). With a the pull of alpha = 1 equals about that of the vertex's edges at
  * any resolution; rotation_smoothing's default is 1.
  *
- * Weights: w_ij = max((cot a_ij + cot b_ij) / 2, EL_ARAP_WEIGHT_FLOOR * mean_w), the
- * cotangent weights with negative values (obtuse opposite angles) clamped to a small
- * positive floor. Raw cotangent weights make the energy indefinite on obtuse triangles: the
+ * Weights: w_ij = max((max(cot a_ij, 0) + max(cot b_ij, 0)) / 2, EL_ARAP_WEIGHT_FLOOR *
+ * mean_w): each cotangent clamped at 0 (an obtuse opposite angle adds nothing), as CGAL's
+ * ORIGINAL_ARAP clamps them, and an edge whose two opposite angles are both obtuse raised to a
+ * small positive floor. Raw cotangent weights make the energy indefinite on obtuse triangles: the
  * local step then maximizes where it should minimize, and the alternation diverges on
  * scanned meshes. With w_ij > 0 both steps minimize the same non-negative energy, so every
  * iteration lowers it (test_arap asserts it), and W stays connected wherever the mesh is.
@@ -64,7 +65,8 @@ void el_arap_free(ElArap *ar, cholmod_common *cc)
   memset(ar, 0, sizeof(*ar));
 }
 
-/* S (symmetric, off-diagonal only, duplicates summed) of the half cotangent sums. */
+/* S (symmetric, off-diagonal only, duplicates summed) of the half cotangents, each clamped at
+ * 0. */
 static cholmod_sparse *half_cotangents(const ElTopology *topo,
                                        const double *rest,
                                        double *r_area,
@@ -93,7 +95,7 @@ static cholmod_sparse *half_cotangents(const ElTopology *topo,
       const double *xk = x[k], *xi = x[(k + 1) % 3], *xj = x[(k + 2) % 3];
       const double a[3] = {xi[0] - xk[0], xi[1] - xk[1], xi[2] - xk[2]};
       const double b[3] = {xj[0] - xk[0], xj[1] - xk[1], xj[2] - xk[2]};
-      const double w = 0.5 * el_cot(a, b);
+      const double w = 0.5 * fmax(el_cot(a, b), 0.0);
       Ti[nz] = i;
       Tj[nz] = j;
       Tx[nz++] = w;
