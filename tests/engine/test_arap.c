@@ -13,7 +13,8 @@
  *     rotations stay proper, and the same targets again return the same bits without a solve;
  *  4. on the twisted bar and on the bumped plane turned 90 degrees, ARAP's and SR-ARAP's
  *     rigidity error is below the stated fraction of linear bending's;
- *  5. el_measure: a uniform scale by s has mean edge change |s - 1|, volume ratio s^3;
+ *  5. el_measure: a uniform scale by s has mean edge change |s - 1|, volume ratio s^3, also
+ *     1e6 from the origin;
  *  6. the local step's own vertex order (arap_order.c): a bar whose vertices are numbered at
  *     random gets the slots (the bar's own numbering is local), and ARAP and SR-ARAP, hard
  *     and soft, give it the same result as the bar's own numbering, vertex for vertex, to
@@ -324,6 +325,22 @@ static void test_measure_scale(void)
   TM_CHECK(fabs(me.rigidity_error - 0.25) <= 1e-12,
            "rigidity of a 1.5 scale: %.15g",
            me.rigidity_error);
+  /* the same two shapes 1e6 from the origin: the same ratios (the volume is measured about
+   * a point inside the mesh; about the origin the determinants cancelled to nothing) */
+  TmMesh far = tm_copy(&m);
+  for (int i = 0; i < 3 * nv; i++) {
+    far.co[i] += 1e6;
+    co[i] += 1e6;
+  }
+  ElMeshInput in_far = tm_input(&far);
+  ElMeasure me_far;
+  TM_CHECK(el_measure(&in_far, co, &me_far, &e) == EL_OK, "el_measure: %s", e.message);
+  TM_CHECK(me_far.closed && fabs(me_far.volume_ratio - 3.375) <= 1e-6 &&
+               fabs(me_far.mean_edge_change - 0.5) <= 1e-6,
+           "uniform scale 1.5, 1e6 from the origin: volume %.15g, edge change %.15g",
+           me_far.volume_ratio,
+           me_far.mean_edge_change);
+  tm_free(&far);
   free(co);
   tm_free(&m);
 }

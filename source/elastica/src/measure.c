@@ -7,7 +7,9 @@
  *                   proper rotation of vertex i's 1-ring with uniform weights
  *                   (el_best_rotation); 0 for any rigid motion, scale-free;
  *   volume ratio    for a closed mesh (every edge of a used triangle in exactly two used
- *                   triangles), sum_t det(x0, x1, x2) / 6 deformed over rest;
+ *                   triangles), sum_t det(x0 - o, x1 - o, x2 - o) / 6 deformed over rest, o
+ *                   the mean corner of each (the same volume, without the cancellation of a
+ *                   mesh far from the origin);
  *   edge change     mean over unique edges of used triangles of |l' - l| / l (edges of
  *                   length 0 skipped).
  */
@@ -18,16 +20,43 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The enclosed volume, sum_t det(x0 - o, x1 - o, x2 - o) / 6 about o the mean of the used
+ * triangles' corners: for a closed mesh the same volume about any point, but about a point far
+ * from the mesh the determinants are large and cancel (a mesh 1e6 away from the origin lost
+ * every digit), so about one inside it. */
 static double signed_volume(const ElTopology *topo, const double *co)
 {
+  double o[3] = {0.0, 0.0, 0.0};
+  size_t corners = 0;
+  for (int t = 0; t < topo->num_tris; t++) {
+    if (!topo->tri_ok[t]) {
+      continue;
+    }
+    for (int k = 0; k < 3; k++) {
+      const double *x = co + 3 * (size_t)topo->tris[3 * t + k];
+      o[0] += x[0];
+      o[1] += x[1];
+      o[2] += x[2];
+    }
+    corners += 3;
+  }
+  if (corners == 0) {
+    return 0.0;
+  }
+  for (int k = 0; k < 3; k++) {
+    o[k] /= (double)corners;
+  }
   double v = 0.0;
   for (int t = 0; t < topo->num_tris; t++) {
     if (!topo->tri_ok[t]) {
       continue;
     }
-    const double *a = co + 3 * (size_t)topo->tris[3 * t];
-    const double *b = co + 3 * (size_t)topo->tris[3 * t + 1];
-    const double *c = co + 3 * (size_t)topo->tris[3 * t + 2];
+    const double *p = co + 3 * (size_t)topo->tris[3 * t];
+    const double *q = co + 3 * (size_t)topo->tris[3 * t + 1];
+    const double *r = co + 3 * (size_t)topo->tris[3 * t + 2];
+    const double a[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
+    const double b[3] = {q[0] - o[0], q[1] - o[1], q[2] - o[2]};
+    const double c[3] = {r[0] - o[0], r[1] - o[1], r[2] - o[2]};
     v += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
          a[2] * (b[0] * c[1] - b[1] * c[0]);
   }
