@@ -99,6 +99,21 @@ static void make_region(
   R[3 * k + k] = ca;
 }
 
+/* Whether the comma-separated list names the mode (whole names: "srarap" is not "arap"). */
+static int lists_mode(const char *list, const char *name)
+{
+  const size_t len = strlen(name);
+  for (const char *p = list; *p != '\0';) {
+    const char *end = strchr(p, ',');
+    const size_t n = end != NULL ? (size_t)(end - p) : strlen(p);
+    if (n == len && strncmp(p, name, len) == 0) {
+      return 1;
+    }
+    p += n + (end != NULL);
+  }
+  return 0;
+}
+
 /* Writes n doubles to path (the machine's byte order); reports a failure on stderr. */
 static void write_positions(const char *path, const double *x, size_t n)
 {
@@ -205,7 +220,7 @@ int main(int argc, char **argv)
   if (argc < 2) {
     fprintf(stderr,
             "usage: %s MESH [--up z] [--axis x] [--angle 90] [--iterations 50] "
-            "[--write-roles FILE] [--measure DEFORMED] [--modes linear,membrane,dend,"
+            "[--write-roles FILE] [--measure DEFORMED] [--modes bending,membrane,dend,"
             "arap,srarap] [--start identity|linear] [--write-positions DIR] [--reference FILE]\n",
             argv[0]);
     return 2;
@@ -338,7 +353,7 @@ int main(int argc, char **argv)
   int failed = 0;
   double rigidity[5] = {-1.0, -1.0, -1.0, -1.0, -1.0};
   for (size_t q = 0; q < sizeof(modes) / sizeof(modes[0]); q++) {
-    if (!strstr(s.modes, modes[q].name)) {
+    if (!lists_mode(s.modes, modes[q].name)) {
       continue;
     }
     ElParams p;
