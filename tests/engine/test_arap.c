@@ -14,7 +14,7 @@
  *  4. on the twisted bar and on the bumped plane turned 90 degrees, ARAP's and SR-ARAP's
  *     rigidity error is below the stated fraction of linear bending's;
  *  5. el_measure: a uniform scale by s has mean edge change |s - 1|, volume ratio s^3, also
- *     1e6 from the origin;
+ *     1e6 from the origin and with every other face's corners reversed;
  *  6. the local step's own vertex order (arap_order.c): a bar whose vertices are numbered at
  *     random gets the slots (the bar's own numbering is local), and ARAP and SR-ARAP, hard
  *     and soft, give it the same result as the bar's own numbering, vertex for vertex, to
@@ -341,6 +341,22 @@ static void test_measure_scale(void)
            me_far.volume_ratio,
            me_far.mean_edge_change);
   tm_free(&far);
+  /* every other triangle's corners reversed: the same volume ratio (one orientation) */
+  TmMesh flipped = tm_copy(&m);
+  for (int t = 0; t < flipped.num_tris; t += 2) {
+    const int tmp = flipped.tris[3 * t + 1];
+    flipped.tris[3 * t + 1] = flipped.tris[3 * t + 2];
+    flipped.tris[3 * t + 2] = tmp;
+  }
+  for (int i = 0; i < 3 * nv; i++) {
+    co[i] = 1.5 * m.co[i];
+  }
+  ElMeshInput in_flipped = tm_input(&flipped);
+  TM_CHECK(el_measure(&in_flipped, co, &me_far, &e) == EL_OK, "el_measure: %s", e.message);
+  TM_CHECK(me_far.closed && fabs(me_far.volume_ratio - 3.375) <= 1e-12,
+           "uniform scale 1.5, every other face reversed: volume %.15g",
+           me_far.volume_ratio);
+  tm_free(&flipped);
   free(co);
   tm_free(&m);
 }

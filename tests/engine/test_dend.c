@@ -19,7 +19,10 @@
  *     0.65 x the linear solve's (measured 0.59 x), converging within the default cap;
  *  5. warm start: repeating the same deform takes no solve and returns the same bits;
  *  6. the iterative solver (GMRES, tolerance 1e-11) gives the direct DEND result to
- *     1e-6 * bbox diagonal; soft DEND keeps the handle near its target.
+ *     1e-6 * bbox diagonal; soft DEND keeps the handle near its target;
+ *  7. the order of each triangle's corners does not matter: with every other triangle
+ *     reversed, or every one, the result is the consistently ordered bar's to 1e-12 of the
+ *     diagonal (the normals follow one orientation, orientation.c).
  */
 #include "bindtest.h"
 
@@ -349,6 +352,43 @@ static void test_iterative_and_soft(void)
   tm_free(&m);
 }
 
+/* 7. face order: the jittered bar bent 90 degrees with every other triangle's
+ * corner order reversed gives the same result as the bar itself (to 1e-12 of the diagonal);
+ * DEND's corner normals follow one orientation per part (orientation.c), where a reversed
+ * triangle's normal would otherwise point inwards. Reversing every triangle as well. */
+static void test_face_order(void)
+{
+  TmMesh m = make_bar(1);
+  const size_t n3 = 3 * (size_t)m.num_verts;
+  double *targets = bt_doubles(n3), *ref = bt_doubles(n3), *out = bt_doubles(n3);
+  bar_targets(&m, M_PI / 2.0, targets);
+  ElParams p;
+  el_params_default(&p);
+  p.detail = g_mode;
+  bt_solve_once(&m, &p, targets, ref, NULL, "consistent order");
+  const double diag = bt_bbox_diag(&m);
+  for (int every = 1; every <= 2; every++) {
+    TmMesh r = tm_copy(&m);
+    for (int t = 0; t < r.num_tris; t += every) {
+      const int tmp = r.tris[3 * t + 1];
+      r.tris[3 * t + 1] = r.tris[3 * t + 2];
+      r.tris[3 * t + 2] = tmp;
+    }
+    bt_solve_once(&r, &p, targets, out, NULL, "reversed triangles");
+    const double d = bt_max_diff(out, ref, m.num_verts) / diag;
+    printf("%s, %s triangle reversed: %.3e x diag from the consistently ordered bar\n",
+           MODE_NAME,
+           every == 1 ? "every" : "every other",
+           d);
+    TM_CHECK(d <= 1e-12, "%s: reversed triangles moved the result by %.3e x diag", MODE_NAME, d);
+    tm_free(&r);
+  }
+  free(targets);
+  free(ref);
+  free(out);
+  tm_free(&m);
+}
+
 int main(void)
 {
   for (int mode = EL_DETAIL_DEND; mode < EL_DETAIL_COUNT; mode++) {
@@ -359,6 +399,7 @@ int main(void)
     test_detail_preservation();
     test_rigid_rotation();
     test_iterative_and_soft();
+    test_face_order();
   }
   printf("test_dend: all checks passed\n");
   return 0;

@@ -63,13 +63,17 @@ void el_dend_free(ElDend *dd)
   }
   free(dd->mu);
   free(dd->d0);
+  free(dd->orient);
   memset(dd, 0, sizeof(*dd));
 }
 
-/* n = (X_j - X_i) x (X_k - X_i) for corner c (triangle c / 3, local index c % 3). */
-static void corner_cross(const int *tris, const double *X, int c, double n[3])
+/* n = (X_j - X_i) x (X_k - X_i) for corner c (triangle c / 3, local index c % 3), times the
+ * triangle's orientation sign (orientation.c), so that the normals of a mesh whose faces are
+ * ordered inconsistently agree. */
+static void corner_cross(const ElDend *dd, const double *X, int c, double n[3])
 {
   const int t = c / 3, k = c % 3;
+  const int *tris = dd->tris;
   const double *xi = X + 3 * (size_t)tris[c];
   const double *xj = X + 3 * (size_t)tris[3 * t + (k + 1) % 3];
   const double *xk = X + 3 * (size_t)tris[3 * t + (k + 2) % 3];
@@ -77,6 +81,11 @@ static void corner_cross(const int *tris, const double *X, int c, double n[3])
   el_v3_sub(xj, xi, a);
   el_v3_sub(xk, xi, b);
   el_v3_cross(a, b, n);
+  if (dd->orient[t] < 0) {
+    n[0] = -n[0];
+    n[1] = -n[1];
+    n[2] = -n[2];
+  }
 }
 
 /* r = sum_c mu_c n_c(X) over the corners of vertex v */
@@ -85,7 +94,7 @@ static void cross_sum(const ElDend *dd, const double *X, int v, double r[3])
   r[0] = r[1] = r[2] = 0.0;
   for (int q = dd->corner_start[v]; q < dd->corner_start[v + 1]; q++) {
     double n[3];
-    corner_cross(dd->tris, X, dd->corners[q], n);
+    corner_cross(dd, X, dd->corners[q], n);
     r[0] += dd->mu[q] * n[0];
     r[1] += dd->mu[q] * n[1];
     r[2] += dd->mu[q] * n[2];
@@ -97,7 +106,7 @@ static void corner_normal_sum(const ElDend *dd, const double *X, int v, double r
 {
   for (int q = dd->corner_start[v]; q < dd->corner_start[v + 1]; q++) {
     double n[3];
-    corner_cross(dd->tris, X, dd->corners[q], n);
+    corner_cross(dd, X, dd->corners[q], n);
     r[0] += n[0];
     r[1] += n[1];
     r[2] += n[2];
@@ -141,7 +150,7 @@ static void vertex_mu(ElDend *dd, const double *X, int v, const double delta_v[3
   const int q0 = dd->corner_start[v], q1 = dd->corner_start[v + 1];
   for (int q = q0; q < q1; q++) {
     double n[3];
-    corner_cross(dd->tris, X, dd->corners[q], n);
+    corner_cross(dd, X, dd->corners[q], n);
     for (int a = 0; a < 3; a++) {
       for (int b = 0; b < 3; b++) {
         S[3 * a + b] += n[a] * n[b];
@@ -161,7 +170,7 @@ static void vertex_mu(ElDend *dd, const double *X, int v, const double delta_v[3
   }
   for (int q = q0; q < q1; q++) {
     double n[3];
-    corner_cross(dd->tris, X, dd->corners[q], n);
+    corner_cross(dd, X, dd->corners[q], n);
     dd->mu[q] = n[0] * y[0] + n[1] * y[1] + n[2] * y[2];
   }
 }
@@ -186,11 +195,16 @@ ElStatus el_dend_setup(ElDetailState *ds,
   const size_t nvs = (size_t)nv, ncorner = (size_t)ds->corner_start[nv];
   dd->mu = malloc(sizeof(double) * (ncorner > 0 ? ncorner : 1));
   dd->d0 = malloc(sizeof(double) * 3 * nvs);
-  const size_t bytes = sizeof(double) * (ncorner + 3 * nvs);
+  dd->orient = malloc((size_t)(topo->num_tris > 0 ? topo->num_tris : 1));
+  const size_t bytes = sizeof(double) * (ncorner + 3 * nvs) + (size_t)topo->num_tris;
   ds->bytes += bytes;
-  if (!dd->mu || !dd->d0) {
+  if (!dd->mu || !dd->d0 || !dd->orient) {
     return el_error_set(
         err, EL_ERR_NO_MEMORY, "out of memory allocating the DEND data (%zu bytes)", bytes);
+  }
+  ElStatus ost = el_orient_triangles(topo, dd->orient, err);
+  if (ost != EL_OK) {
+    return ost;
   }
   /* delta = L X, column-major in corr (scratch), then mu and d0 per vertex */
   for (int k = 0; k < 3; k++) {

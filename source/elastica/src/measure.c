@@ -7,9 +7,10 @@
  *                   proper rotation of vertex i's 1-ring with uniform weights
  *                   (el_best_rotation); 0 for any rigid motion, scale-free;
  *   volume ratio    for a closed mesh (every edge of a used triangle in exactly two used
- *                   triangles), sum_t det(x0 - o, x1 - o, x2 - o) / 6 deformed over rest, o
- *                   the mean corner of each (the same volume, without the cancellation of a
- *                   mesh far from the origin);
+ *                   triangles), sum_t s_t det(x0 - o, x1 - o, x2 - o) / 6 deformed over rest,
+ *                   o the mean corner of each (the same volume, without the cancellation of a
+ *                   mesh far from the origin), s_t the triangle's orientation sign
+ *                   (orientation.c: faces ordered inconsistently enclose the same volume);
  *   edge change     mean over unique edges of used triangles of |l' - l| / l (edges of
  *                   length 0 skipped).
  */
@@ -24,7 +25,7 @@
  * triangles' corners: for a closed mesh the same volume about any point, but about a point far
  * from the mesh the determinants are large and cancel (a mesh 1e6 away from the origin lost
  * every digit), so about one inside it. */
-static double signed_volume(const ElTopology *topo, const double *co)
+static double signed_volume(const ElTopology *topo, const signed char *sign, const double *co)
 {
   double o[3] = {0.0, 0.0, 0.0};
   size_t corners = 0;
@@ -57,8 +58,8 @@ static double signed_volume(const ElTopology *topo, const double *co)
     const double a[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
     const double b[3] = {q[0] - o[0], q[1] - o[1], q[2] - o[2]};
     const double c[3] = {r[0] - o[0], r[1] - o[1], r[2] - o[2]};
-    v += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-         a[2] * (b[0] * c[1] - b[1] * c[0]);
+    v += sign[t] * (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+                    a[2] * (b[0] * c[1] - b[1] * c[0]));
   }
   return v / 6.0;
 }
@@ -180,8 +181,19 @@ ElStatus el_measure(const ElMeshInput *rest,
   r_measure->closed = mesh_is_closed(&topo, count);
   free(count);
   if (r_measure->closed) {
-    const double v0 = signed_volume(&topo, X);
-    r_measure->volume_ratio = v0 != 0.0 ? signed_volume(&topo, Y) / v0 : 0.0;
+    /* each triangle with the sign of one orientation (orientation.c): a mesh whose faces
+     * are ordered inconsistently still encloses its volume */
+    signed char *sign = malloc((size_t)(topo.num_tris > 0 ? topo.num_tris : 1));
+    st = sign != NULL ? el_orient_triangles(&topo, sign, err) :
+                        el_error_set(err, EL_ERR_NO_MEMORY, "out of memory measuring the volume");
+    if (st != EL_OK) {
+      free(sign);
+      el_topology_free(&topo);
+      return st;
+    }
+    const double v0 = signed_volume(&topo, sign, X);
+    r_measure->volume_ratio = v0 != 0.0 ? signed_volume(&topo, sign, Y) / v0 : 0.0;
+    free(sign);
   }
   el_topology_free(&topo);
   el_error_clear(err);

@@ -347,6 +347,7 @@ typedef struct ElDend {
   const int *corners;      /* borrowed */
   double *mu;              /* per entry of `corners` */
   double *d0;              /* 3 * num_verts: sum_c mu_c n_c on the rest mesh (interleaved) */
+  signed char *orient;     /* num_tris: each triangle's orientation sign (orientation.c) */
   double strength;         /* lambda_2 * s, absolute */
 } ElDend;
 

@@ -1,0 +1,75 @@
+/*
+ * orientation.c - a consistent orientation of the triangles: the sign each used triangle's
+ * corner order gets so that, across every manifold edge (exactly two used triangles), the two
+ * triangles run through the edge in opposite directions. Found by a breadth-first walk over
+ * the manifold edges from the lowest-numbered triangle of each part, which keeps its own
+ * order. A consistently ordered mesh gets +1 everywhere; a mesh whose faces were reversed at
+ * random gets back one orientation per part. On a non-orientable part (a Moebius strip) the
+ * walk keeps the first sign it gives a triangle. Boundary and non-manifold edges join nothing.
+ * DEND uses it (dend.c): its corner cross products are the triangles' normals.
+ */
+#include "internal.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* The triangle across the edge from a to b of triangle t and whether it runs a to b as well
+ * (*r_same); -1 unless exactly one other used triangle holds the edge. */
+static int across(const ElTopology *topo, int t, int a, int b, int *r_same)
+{
+  const int *tris = topo->tris;
+  int found = -1, count = 0;
+  for (int q = topo->vert_corner_start[a]; q < topo->vert_corner_start[a + 1]; q++) {
+    const int c = topo->vert_corners[q], u = c / 3, p = c % 3;
+    if (u == t || !topo->tri_ok[u]) {
+      continue;
+    }
+    if (tris[3 * u + (p + 1) % 3] == b) {
+      found = u;
+      *r_same = 1;
+      count++;
+    }
+    else if (tris[3 * u + (p + 2) % 3] == b) {
+      found = u;
+      *r_same = 0;
+      count++;
+    }
+  }
+  return count == 1 ? found : -1;
+}
+
+ElStatus el_orient_triangles(const ElTopology *topo, signed char *r_sign, ElError *err)
+{
+  const int nt = topo->num_tris;
+  int *queue = malloc(sizeof(int) * (size_t)(nt > 0 ? nt : 1));
+  if (queue == NULL) {
+    return el_error_set(err, EL_ERR_NO_MEMORY, "out of memory orienting %d triangles", nt);
+  }
+  memset(r_sign, 0, (size_t)nt);
+  for (int t0 = 0; t0 < nt; t0++) {
+    if (r_sign[t0] != 0) {
+      continue;
+    }
+    r_sign[t0] = 1;
+    if (!topo->tri_ok[t0]) {
+      continue;
+    }
+    int head = 0, tail = 0;
+    queue[tail++] = t0;
+    while (head < tail) {
+      const int t = queue[head++];
+      for (int k = 0; k < 3; k++) {
+        const int a = topo->tris[3 * t + k], b = topo->tris[3 * t + (k + 1) % 3];
+        int same = 0;
+        const int u = across(topo, t, a, b, &same);
+        if (u >= 0 && r_sign[u] == 0) {
+          /* the same direction through the edge: u's order is the opposite of t's */
+          r_sign[u] = (signed char)(same ? -r_sign[t] : r_sign[t]);
+          queue[tail++] = u;
+        }
+      }
+    }
+  }
+  free(queue);
+  return EL_OK;
+}
