@@ -303,6 +303,24 @@ static void test_beats_linear(void)
   }
 }
 
+/* el_measure of co against rest, where co is rest scaled by 1.5 (up to a common shift):
+ * closed, volume ratio 3.375 and mean edge change 0.5 to tol; returns the measure. */
+static ElMeasure check_scaled(const TmMesh *rest, const double *co, double tol, const char *what)
+{
+  ElMeshInput in = tm_input(rest);
+  ElMeasure me;
+  ElError e;
+  TM_CHECK(el_measure(&in, co, &me, &e) == EL_OK, "el_measure: %s", e.message);
+  TM_CHECK(me.closed && fabs(me.volume_ratio - 3.375) <= tol &&
+               fabs(me.mean_edge_change - 0.5) <= tol,
+           "uniform scale 1.5, %s: closed %d, volume %.15g, edge change %.15g",
+           what,
+           me.closed,
+           me.volume_ratio,
+           me.mean_edge_change);
+  return me;
+}
+
 static void test_measure_scale(void)
 {
   TmMesh m = tm_icosphere(3, 1.0);
@@ -311,20 +329,16 @@ static void test_measure_scale(void)
   for (int i = 0; i < 3 * nv; i++) {
     co[i] = 1.5 * m.co[i];
   }
-  ElMeshInput in = tm_input(&m);
-  ElMeasure me;
-  ElError e;
-  TM_CHECK(el_measure(&in, co, &me, &e) == EL_OK, "el_measure: %s", e.message);
-  TM_CHECK(me.closed && fabs(me.volume_ratio - 3.375) <= 1e-12 &&
-               fabs(me.mean_edge_change - 0.5) <= 1e-12,
-           "uniform scale 1.5: closed %d, volume %.15g, edge change %.15g",
-           me.closed,
-           me.volume_ratio,
-           me.mean_edge_change);
+  const ElMeasure me = check_scaled(&m, co, 1e-12, "at the origin");
   /* a scale is not a rotation: sum |1.5 e - R e|^2 / sum |e|^2 = 0.25 */
   TM_CHECK(fabs(me.rigidity_error - 0.25) <= 1e-12,
            "rigidity of a 1.5 scale: %.15g",
            me.rigidity_error);
+  /* every other triangle's corners reversed: the same volume ratio (one orientation) */
+  TmMesh flipped = tm_copy(&m);
+  tm_reverse_triangles(&flipped, 2);
+  check_scaled(&flipped, co, 1e-12, "every other face reversed");
+  tm_free(&flipped);
   /* the same two shapes 1e6 from the origin: the same ratios (the volume is measured about
    * a point inside the mesh; about the origin the determinants cancelled to nothing) */
   TmMesh far = tm_copy(&m);
@@ -332,31 +346,8 @@ static void test_measure_scale(void)
     far.co[i] += 1e6;
     co[i] += 1e6;
   }
-  ElMeshInput in_far = tm_input(&far);
-  ElMeasure me_far;
-  TM_CHECK(el_measure(&in_far, co, &me_far, &e) == EL_OK, "el_measure: %s", e.message);
-  TM_CHECK(me_far.closed && fabs(me_far.volume_ratio - 3.375) <= 1e-6 &&
-               fabs(me_far.mean_edge_change - 0.5) <= 1e-6,
-           "uniform scale 1.5, 1e6 from the origin: volume %.15g, edge change %.15g",
-           me_far.volume_ratio,
-           me_far.mean_edge_change);
+  check_scaled(&far, co, 1e-6, "1e6 from the origin");
   tm_free(&far);
-  /* every other triangle's corners reversed: the same volume ratio (one orientation) */
-  TmMesh flipped = tm_copy(&m);
-  for (int t = 0; t < flipped.num_tris; t += 2) {
-    const int tmp = flipped.tris[3 * t + 1];
-    flipped.tris[3 * t + 1] = flipped.tris[3 * t + 2];
-    flipped.tris[3 * t + 2] = tmp;
-  }
-  for (int i = 0; i < 3 * nv; i++) {
-    co[i] = 1.5 * m.co[i];
-  }
-  ElMeshInput in_flipped = tm_input(&flipped);
-  TM_CHECK(el_measure(&in_flipped, co, &me_far, &e) == EL_OK, "el_measure: %s", e.message);
-  TM_CHECK(me_far.closed && fabs(me_far.volume_ratio - 3.375) <= 1e-12,
-           "uniform scale 1.5, every other face reversed: volume %.15g",
-           me_far.volume_ratio);
-  tm_free(&flipped);
   free(co);
   tm_free(&m);
 }

@@ -369,11 +369,7 @@ static void test_face_order(void)
   const double diag = bt_bbox_diag(&m);
   for (int every = 1; every <= 2; every++) {
     TmMesh r = tm_copy(&m);
-    for (int t = 0; t < r.num_tris; t += every) {
-      const int tmp = r.tris[3 * t + 1];
-      r.tris[3 * t + 1] = r.tris[3 * t + 2];
-      r.tris[3 * t + 2] = tmp;
-    }
+    tm_reverse_triangles(&r, every);
     bt_solve_once(&r, &p, targets, out, NULL, "reversed triangles");
     const double d = bt_max_diff(out, ref, m.num_verts) / diag;
     printf("%s, %s triangle reversed: %.3e x diag from the consistently ordered bar\n",

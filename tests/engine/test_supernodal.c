@@ -213,6 +213,27 @@ static cholmod_sparse *case_matrix(const Case *c, cholmod_common *cc)
   return grid_matrix(c->grid, c->squared, c->blocks, 1e-3, cc);
 }
 
+/* The solve of b on two threads (OpenMP set to two, every loop split) has the bits of expect,
+ * the one-thread solve; scratch holds 3 n values. */
+static void check_two_threads(ElSupernodal *s,
+                              const double *b,
+                              const double *expect,
+                              double *scratch,
+                              size_t n,
+                              const char *name,
+                              const char *what)
+{
+  ElThreads two;
+  el_threads_init(&two);
+  two.loop_threads = 2;
+  two.parallel_min = 0;
+  el_supernodal_solve3(s, &two, b, scratch);
+  TM_CHECK(memcmp(scratch, expect, sizeof(double) * 3 * n) == 0,
+           "%s: %s, two threads: not the same bits",
+           name,
+           what);
+}
+
 static void check_case(const Case *c)
 {
   cholmod_common cc;
@@ -306,14 +327,7 @@ static void check_case(const Case *c)
              d.super.b_end,
              (size_t)d.L->nsuper);
     check_split_invariant(&d.super, d.L);
-    ElThreads two;
-    el_threads_init(&two);
-    two.loop_threads = 2;
-    two.parallel_min = 0;
-    el_supernodal_solve3(&d.super, &two, b, same);
-    TM_CHECK(memcmp(same, x, sizeof(double) * 3 * n) == 0,
-             "%s: two threads: not the same bits",
-             c->name);
+    check_two_threads(&d.super, b, x, same, n, c->name, "double");
     printf("  split: ranges of %zu and %zu supernodes below a top of %zu\n",
            d.super.a_end,
            d.super.b_end - d.super.a_end,
@@ -356,14 +370,7 @@ static void check_case(const Case *c)
     el_supernodal_free(&rounded);
     cholmod_l_free_factor(&Lr, &cc);
     if (split) {
-      ElThreads two;
-      el_threads_init(&two);
-      two.loop_threads = 2;
-      two.parallel_min = 0;
-      el_supernodal_solve3(&d.super, &two, b, same);
-      TM_CHECK(memcmp(same, xs, sizeof(double) * 3 * n) == 0,
-               "%s: single precision, two threads: not the same bits",
-               c->name);
+      check_two_threads(&d.super, b, xs, same, n, c->name, "single precision");
     }
     memcpy(same, b, sizeof(double) * 3 * n);
     TM_STATUS(el_direct_solve(&d, same, same, &cc, &err), EL_OK);

@@ -319,6 +319,15 @@ TmMesh tm_two_tris_loose(void)
   return m;
 }
 
+void tm_reverse_triangles(TmMesh *m, int every)
+{
+  for (int t = 0; t < m->num_tris; t += every) {
+    const int tmp = m->tris[3 * t + 1];
+    m->tris[3 * t + 1] = m->tris[3 * t + 2];
+    m->tris[3 * t + 2] = tmp;
+  }
+}
+
 void tm_jitter(TmMesh *m, double amount, unsigned stream)
 {
   unsigned s = stream * 2654435761u + 1u;

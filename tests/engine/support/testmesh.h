@@ -66,6 +66,8 @@ TmMesh tm_copy(const TmMesh *m);
  * in each coordinate (a fixed pseudo-random sequence chosen by `stream`, so tests are
  * reproducible). */
 void tm_jitter(TmMesh *m, double amount, unsigned stream);
+/* Reverses the corner order of every `every`-th triangle (from triangle 0). */
+void tm_reverse_triangles(TmMesh *m, int every);
 
 #define TM_CHECK(cond, ...) \
   do { \
