@@ -40,12 +40,16 @@ static int across(const ElTopology *topo, int t, int a, int b, int *r_same)
 
 ElStatus el_orient_triangles(const ElTopology *topo, signed char *r_sign, ElError *err)
 {
+  if (topo->num_tris <= 0) {
+    return EL_OK;
+  }
   const int nt = topo->num_tris;
-  int *queue = malloc(sizeof(int) * (size_t)(nt > 0 ? nt : 1));
+  const size_t count = (size_t)nt;
+  int *queue = malloc(sizeof(int) * count);
   if (queue == NULL) {
     return el_error_set(err, EL_ERR_NO_MEMORY, "out of memory orienting %d triangles", nt);
   }
-  memset(r_sign, 0, (size_t)nt);
+  memset(r_sign, 0, count);
   for (int t0 = 0; t0 < nt; t0++) {
     if (r_sign[t0] != 0) {
       continue;
