@@ -20,7 +20,8 @@
  *
  * --write-positions DIR writes each mode's result to DIR/MODE.pos (3 doubles a vertex, this
  * machine's byte order); --reference FILE prints each result's largest and root-mean-square
- * distance from such a file (say a converged run's), over the bounding-box diagonal.
+ * distance from such a file (say a converged run's), over the bounding-box diagonal; a file
+ * that cannot be written, or read as this mesh's positions, makes the exit status 1.
  *
  *   elastica_detail_bench MESH.off [--up x|y|z] [--axis x|y|z] [--angle DEG]
  *       [--iterations N] [--write-roles FILE] [--measure DEFORMED.off] [--modes LIST]
@@ -114,23 +115,26 @@ static int lists_mode(const char *list, const char *name)
   return 0;
 }
 
-/* Writes n doubles to path (the machine's byte order); reports a failure on stderr. */
-static void write_positions(const char *path, const double *x, size_t n)
+/* Writes n doubles to path (the machine's byte order); 1 (reported on stderr) on failure. */
+static int write_positions(const char *path, const double *x, size_t n)
 {
   FILE *f = fopen(path, "wb");
-  if (f == NULL || fwrite(x, sizeof(double), n, f) != n) {
+  int failed = f == NULL || fwrite(x, sizeof(double), n, f) != n;
+  if (f != NULL) {
+    failed |= fclose(f) != 0;
+  }
+  if (failed) {
     perror(path);
   }
-  if (f != NULL) {
-    fclose(f);
-  }
+  return failed;
 }
 
 /* Prints the largest and the root-mean-square distance of co from the positions in path (as
  * write_positions writes them, for the same mesh), both over the rest mesh's bounding-box
  * diagonal; a file of another size is refused. */
-static void print_distance(const CliMesh *m, const double *co, const char *path)
+static int print_distance(const CliMesh *m, const double *co, const char *path)
 {
+  int failed = 0;
   const size_t n3 = 3 * (size_t)m->num_verts;
   FILE *f = fopen(path, "rb");
   double *ref = malloc(sizeof(double) * n3);
@@ -142,6 +146,7 @@ static void print_distance(const CliMesh *m, const double *co, const char *path)
   if (f == NULL || ref == NULL || size != (long)(sizeof(double) * n3) ||
       fread(ref, sizeof(double), n3, f) != n3) {
     printf("  %s: not %zu positions of this mesh\n", path, n3 / 3);
+    failed = 1;
   }
   else {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -169,6 +174,7 @@ static void print_distance(const CliMesh *m, const double *co, const char *path)
     fclose(f);
   }
   free(ref);
+  return failed;
 }
 
 /* Prints the measures; returns the number of failed expectations (1 if measuring failed). */
@@ -397,12 +403,12 @@ int main(int argc, char **argv)
     }
     failed += print_measure(&s, modes[q].name, &in, out, bind_s, dt / it, info.detail_iterations);
     if (s.reference != NULL) {
-      print_distance(&m, out, s.reference);
+      failed += print_distance(&m, out, s.reference);
     }
     if (s.positions_out != NULL) {
       char path[512];
       snprintf(path, sizeof(path), "%s/%s.pos", s.positions_out, modes[q].name);
-      write_positions(path, out, n3);
+      failed += write_positions(path, out, n3);
     }
     const char *dump = getenv("DETAIL_DUMP");
     if (dump) {

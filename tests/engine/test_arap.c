@@ -14,17 +14,19 @@
  *  4. on the twisted bar and on the bumped plane turned 90 degrees, ARAP's and SR-ARAP's
  *     rigidity error is below the stated fraction of linear bending's;
  *  5. el_measure: a uniform scale by s has mean edge change |s - 1|, volume ratio s^3, also
- *     1e6 from the origin and with every other face's corners reversed;
+ *     1e6 from the origin and with every other face's corners reversed; on two parts, one
+ *     doubled in size, faces reversed here and there (the first face of a part too) do not
+ *     change the volume ratio;
  *  6. the local step's own vertex order (arap_order.c): a bar whose vertices are numbered at
  *     random gets the slots (the bar's own numbering is local), and ARAP and SR-ARAP, hard
  *     and soft, give it the same result as the bar's own numbering, vertex for vertex, to
  *     1e-9 of the diagonal, from the linear start too and in a second, warm-started deform
  *     (the fits and the solves are the same; only the merit's sum, and so the step scale, is
  *     rounded differently).
- *  7. ARAP's solves read the factor in single precision, and only ARAP's (DEND, SR-ARAP and
- *     the linear energy stay in double); against double solves its result after 20
- *     iterations moves by at most 1e-5 of the diagonal and its converged result by at most
- *     1e-9 (hard and soft): the iteration's gradient is exact.
+ *  7. ARAP's solves read the factor in single precision, and only ARAP's (DEND, SR-ARAP with
+ *     smoothing and the linear energy stay in double); against double solves its result
+ *     after 20 iterations moves by at most 1e-6 of the diagonal and its converged result by
+ *     at most 1e-10 (hard and soft; measured 2e-8 and 2e-12): the gradient is exact.
  * 1-3 run from both cold starts (detail_start IDENTITY and LINEAR), and with either a deform
  * after el_bind_reset_warm_start equals the first deform of a fresh handle bitwise (the result
  * does not depend on what the handle deformed before).
@@ -321,6 +323,75 @@ static ElMeasure check_scaled(const TmMesh *rest, const double *co, double tol, 
   return me;
 }
 
+/* Two closed parts, an icosphere of radius 1 at the origin and one of radius 0.8 at x = 5;
+ * *r_split = the first triangle of the second. */
+static TmMesh two_spheres(int *r_split)
+{
+  TmMesh a = tm_icosphere(3, 1.0), b = tm_icosphere(2, 0.8);
+  TmMesh m = {a.num_verts + b.num_verts, a.num_tris + b.num_tris, NULL, NULL, NULL, NULL};
+  m.co = bt_doubles(3 * (size_t)m.num_verts);
+  m.tris = malloc(sizeof(int) * 3 * (size_t)m.num_tris);
+  m.roles = calloc((size_t)m.num_verts, 1);
+  TM_CHECK(m.tris != NULL && m.roles != NULL, "out of memory");
+  memcpy(m.co, a.co, sizeof(double) * 3 * (size_t)a.num_verts);
+  for (int i = 0; i < 3 * b.num_verts; i++) {
+    m.co[3 * a.num_verts + i] = b.co[i] + (i % 3 == 0 ? 5.0 : 0.0);
+  }
+  memcpy(m.tris, a.tris, sizeof(int) * 3 * (size_t)a.num_tris);
+  for (int i = 0; i < 3 * b.num_tris; i++) {
+    m.tris[3 * a.num_tris + i] = b.tris[i] + a.num_verts;
+  }
+  *r_split = a.num_tris;
+  tm_free(&a);
+  tm_free(&b);
+  return m;
+}
+
+/* el_measure's volume ratio on two parts whose faces are reversed here and there: the first
+ * face of the second part and every seventh face of the first (not its first). The first part
+ * doubled in size,
+ * the second kept: the ratio of the consistently ordered mesh, where a part oriented from its
+ * first face would count the second part's volume negative. */
+static void test_measure_parts(void)
+{
+  int split = 0;
+  TmMesh m = two_spheres(&split);
+  double *co = bt_doubles(3 * (size_t)m.num_verts);
+  memcpy(co, m.co, sizeof(double) * 3 * (size_t)m.num_verts);
+  for (int v = 0; v < m.num_verts; v++) {
+    if (m.co[3 * v] < 2.5) {
+      for (int k = 0; k < 3; k++) {
+        co[3 * v + k] = 2.0 * m.co[3 * v + k];
+      }
+    }
+  }
+  ElMeshInput in = tm_input(&m);
+  ElMeasure me, mr;
+  ElError e;
+  TM_CHECK(el_measure(&in, co, &me, &e) == EL_OK, "el_measure: %s", e.message);
+  TmMesh r = tm_copy(&m);
+  for (int f = 0; f < r.num_tris; f++) {
+    if (f == split || (f < split && f % 7 == 3)) {
+      const int tmp = r.tris[3 * f + 1];
+      r.tris[3 * f + 1] = r.tris[3 * f + 2];
+      r.tris[3 * f + 2] = tmp;
+    }
+  }
+  ElMeshInput in_r = tm_input(&r);
+  TM_CHECK(el_measure(&in_r, co, &mr, &e) == EL_OK, "el_measure: %s", e.message);
+  printf("two parts, some faces reversed: volume ratio %.15g (consistent %.15g)\n",
+         mr.volume_ratio,
+         me.volume_ratio);
+  TM_CHECK(me.closed && mr.closed && me.volume_ratio > 4.0 &&
+               fabs(mr.volume_ratio - me.volume_ratio) <= 1e-12 * me.volume_ratio,
+           "two parts: volume ratio %.15g, consistently ordered %.15g",
+           mr.volume_ratio,
+           me.volume_ratio);
+  tm_free(&r);
+  free(co);
+  tm_free(&m);
+}
+
 static void test_measure_scale(void)
 {
   TmMesh m = tm_icosphere(3, 1.0);
@@ -471,10 +542,11 @@ static void test_vertex_order(void)
 }
 
 /* 7. ARAP's solves read the factor in single precision (el_supernodal_use_single), only ARAP's:
- * DEND's, SR-ARAP's and the linear energy's binds keep double. Against the same bind in
- * double, ARAP's result after 20 iterations moves by at most 1e-5 of the diagonal, and the
- * converged result (steps below 1e-13 of the diagonal) by at most 1e-9: the gradient is exact,
- * so the float preconditioner changes the path, not the minimum. Hard and soft. */
+ * DEND's, SR-ARAP's (with smoothing) and the linear energy's binds keep double. Against the
+ * same bind in double, ARAP's result after 20 iterations moves by at most 1e-6 of the
+ * diagonal, and the converged result (steps below 1e-13 of the diagonal) by at most 1e-10:
+ * the gradient is exact, so the float preconditioner changes the path, not the minimum. Hard
+ * and soft. */
 static void test_single_precision(void)
 {
   TmMesh m = tm_box_bar(120, 10, 10, 6.0, 0.5, 0.5);
@@ -520,7 +592,7 @@ static void test_single_precision(void)
           info_d.detail_iterations);
       TM_CHECK(!converged || (info.detail_iterations < 3000 && info_d.detail_iterations < 3000),
                "did not converge");
-      TM_CHECK(d <= (converged ? 1e-9 : 1e-5), "single precision moved the result by %.3e", d);
+      TM_CHECK(d <= (converged ? 1e-10 : 1e-6), "single precision moved the result by %.3e", d);
       el_bind_free(b);
       el_bind_free(bd);
     }
@@ -536,6 +608,7 @@ int main(void)
   test_vertex_order();
   test_single_precision();
   test_measure_scale();
+  test_measure_parts();
   for (int start = 0; start < EL_DETAIL_START_COUNT; start++) {
     g_start = (ElDetailStart)start;
     test_rigid_motion();

@@ -18,7 +18,8 @@
  *     double solve with a copy of the factor rounded to float (L~), a relative residual of at
  *     most 1e-5 against A (the exact solve of L~ L~^T: a few float roundings whatever the
  *     condition) and above 1e-12 (the float values are read), the same bits in place and on
- *     two threads, and back in double the double solve's bits;
+ *     two threads, and back in double the double solve's bits; a factor scaled beyond
+ *     float's range, or to a subnormal diagonal, is refused (the solves stay in double);
  *  5. a simplicial factor (CHOLMOD told so before the factorization) does not take the
  *     path and is solved by CHOLMOD, with the same checks;
  *  6. no split where it would not pay or cannot be: a lopsided forest (a 12 x 12 grid beside
@@ -339,7 +340,7 @@ static void check_case(const Case *c)
          res,
          err0);
 
-  /* 5. the single-precision values (el_supernodal_use_single): the exact solve of L~ L~^T, L~
+  /* 4c. the single-precision values (el_supernodal_use_single): the exact solve of L~ L~^T, L~
    * the factor rounded to float, so a relative residual of a few float roundings whatever
    * the condition, but above double's (the float values are the ones read); the same bits
    * in place and on two threads; back in double, the double solve's bits */
@@ -383,6 +384,27 @@ static void check_case(const Case *c)
              "%s: back in double: not the double solve's bits",
              c->name);
     printf("  single precision: relative residual %.3g (double %.3g)\n", res_single, res);
+    /* refused, leaving the solves in double: a factor beyond float's range (values times
+     * 1e40), and one whose diagonal would be subnormal floats (times 1e-40) */
+    for (int big = 0; big < 2; big++) {
+      cholmod_factor *Ls = cholmod_l_copy_factor(d.L, &cc);
+      TM_CHECK(Ls != NULL, "copy the factor");
+      double *sx = Ls->x;
+      for (size_t i = 0; i < (size_t)Ls->xsize; i++) {
+        sx[i] *= big ? 1e40 : 1e-40;
+      }
+      ElSupernodal scaled;
+      memset(&scaled, 0, sizeof(scaled));
+      TM_CHECK(el_supernodal_init(&scaled, Ls), "supernodal solve of the scaled factor");
+      const size_t bytes = scaled.bytes;
+      TM_CHECK(!el_supernodal_use_single(&scaled) && scaled.single == NULL &&
+                   scaled.bytes == bytes,
+               "%s: a factor times %g should stay in double",
+               c->name,
+               big ? 1e40 : 1e-40);
+      el_supernodal_free(&scaled);
+      cholmod_l_free_factor(&Ls, &cc);
+    }
     free(xs);
   }
 

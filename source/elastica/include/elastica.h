@@ -214,8 +214,8 @@ typedef struct ElMeshInput {
   int num_verts;
   const double *rest_co; /* 3 * num_verts, xyz interleaved */
   int num_tris;
-  const int *tris;            /* 3 * num_tris vertex indices (any orientation, consistent per
-                                 component for DEND); degenerate triangles are allowed
+  const int *tris;            /* 3 * num_tris vertex indices (any orientation, even mixed:
+                                 DEND orients them itself); degenerate triangles are allowed
                                  (and skipped, see el_bind) */
   const unsigned char *roles; /* num_verts ElRole values */
   const double *weights;      /* num_verts weights in [0, 1] (soft penalty scale), or NULL = 1 */

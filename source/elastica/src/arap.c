@@ -17,11 +17,12 @@
  *
  * Weights: w_ij = max((max(cot a_ij, 0) + max(cot b_ij, 0)) / 2, EL_ARAP_WEIGHT_FLOOR *
  * mean_w): each cotangent clamped at 0 (an obtuse opposite angle adds nothing), as CGAL's
- * ORIGINAL_ARAP clamps them, and an edge whose two opposite angles are both obtuse raised to a
- * small positive floor. Raw cotangent weights make the energy indefinite on obtuse triangles: the
- * local step then maximizes where it should minimize, and the alternation diverges on
- * scanned meshes. With w_ij > 0 both steps minimize the same non-negative energy, so every
- * iteration lowers it (test_arap asserts it), and W stays connected wherever the mesh is.
+ * ORIGINAL_ARAP clamps them, and an edge with no positive cotangent (its opposite angles all
+ * right or obtuse, a boundary edge's one included) raised to a small positive floor. Raw cotangent
+ * weights make the energy indefinite on obtuse triangles: the local step then maximizes where it
+ * should minimize, and the alternation diverges on scanned meshes. With w_ij > 0 both steps
+ * minimize the same non-negative energy, so every iteration lowers it (test_arap asserts it), and
+ * W stays connected wherever the mesh is.
  *
  * Local step (el_arap_fit_rotations): for each vertex the proper rotation maximizing
  * tr(R^T M_i), M_i = sum_j w_ij e'_ij e_ij^T (+ SR-ARAP: alpha A / |N(i)| sum_j R_j, the

@@ -327,7 +327,8 @@ static ElStatus bind_build(
   if (st != EL_OK) {
     goto fail;
   }
-  /* ARAP's solves precondition its quasi-Newton iteration, whose gradient is exact: they read
+  /* ARAP's solves (and SR-ARAP's at smoothing 0, which is ARAP) precondition its quasi-Newton
+   * iteration, whose gradient is exact: they read
    * the factor in single precision, half the bytes (el_supernodal_use_single; where that
    * fails they stay in double) */
   if (b->use_detail && b->use_direct && el_detail_uses_quasi_newton(&b->detail)) {

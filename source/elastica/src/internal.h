@@ -145,8 +145,9 @@ static inline int el_corner(const ElTopology *topo, const double *co, int c, ElC
 ElStatus el_topology_build(const ElMeshInput *mesh, ElTopology *r_topo, ElError *err);
 void el_topology_free(ElTopology *topo);
 /* orientation.c: r_sign[t] = +1 or -1 (num_tris entries) so that the triangles, each with its
- * corner order times its sign, run through every manifold edge in opposite directions; +1 for
- * unused triangles and for the first triangle of each part. EL_ERR_NO_MEMORY. */
+ * corner order times its sign, run through every manifold edge of an orientable part in
+ * opposite directions (on a non-orientable part, through all but some), each part keeping the
+ * order most of its triangles have; +1 for unused triangles. EL_ERR_NO_MEMORY. */
 ElStatus el_orient_triangles(const ElTopology *topo, signed char *r_sign, ElError *err);
 
 /* ---- geometry helpers (geometry.c) -------------------------------------------------- */

@@ -8,9 +8,10 @@
  *                   (el_best_rotation); 0 for any rigid motion, scale-free;
  *   volume ratio    for a closed mesh (every edge of a used triangle in exactly two used
  *                   triangles), sum_t s_t det(x0 - o, x1 - o, x2 - o) / 6 deformed over rest,
- *                   o the mean corner of each (the same volume, without the cancellation of a
- *                   mesh far from the origin), s_t the triangle's orientation sign
- *                   (orientation.c: faces ordered inconsistently enclose the same volume);
+ *                   o the mean corner of each mesh, rest and deformed (the same volume,
+ *                   without the cancellation of a mesh far from the origin), s_t the
+ *                   triangle's orientation sign (orientation.c: each part ordered as most
+ *                   of its faces are, so a few reversed faces do not change the volume);
  *   edge change     mean over unique edges of used triangles of |l' - l| / l (edges of
  *                   length 0 skipped).
  */

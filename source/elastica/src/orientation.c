@@ -2,11 +2,13 @@
  * orientation.c - a consistent orientation of the triangles: the sign each used triangle's
  * corner order gets so that, across every manifold edge (exactly two used triangles), the two
  * triangles run through the edge in opposite directions. Found by a breadth-first walk over
- * the manifold edges from the lowest-numbered triangle of each part, which keeps its own
- * order. A consistently ordered mesh gets +1 everywhere; a mesh whose faces were reversed at
- * random gets back one orientation per part. On a non-orientable part (a Moebius strip) the
- * walk keeps the first sign it gives a triangle. Boundary and non-manifold edges join nothing.
- * DEND uses it (dend.c): its corner cross products are the triangles' normals.
+ * the manifold edges from the lowest-numbered triangle of each part; then the part is turned
+ * over if fewer than half of its triangles kept their own order, so that a part keeps the
+ * order most of its faces have (a few reversed faces are repaired, an inner shell ordered
+ * inwards on purpose stays so). A consistently ordered mesh gets +1 everywhere. On a
+ * non-orientable part (a Moebius strip) the walk keeps the first sign it gives a triangle.
+ * Boundary and non-manifold edges join nothing. DEND's corner normals (dend.c) and
+ * el_measure's enclosed volume (measure.c) use it.
  */
 #include "internal.h"
 
@@ -58,6 +60,7 @@ ElStatus el_orient_triangles(const ElTopology *topo, signed char *r_sign, ElErro
     if (!topo->tri_ok[t0]) {
       continue;
     }
+    /* the part's triangles are queue[0 .. tail) */
     int head = 0, tail = 0;
     queue[tail++] = t0;
     while (head < tail) {
@@ -71,6 +74,15 @@ ElStatus el_orient_triangles(const ElTopology *topo, signed char *r_sign, ElErro
           r_sign[u] = (signed char)(same ? -r_sign[t] : r_sign[t]);
           queue[tail++] = u;
         }
+      }
+    }
+    long kept = 0;
+    for (int q = 0; q < tail; q++) {
+      kept += r_sign[queue[q]];
+    }
+    if (kept < 0) {
+      for (int q = 0; q < tail; q++) {
+        r_sign[queue[q]] = (signed char)-r_sign[queue[q]];
       }
     }
   }

@@ -232,13 +232,14 @@ int el_supernodal_use_single(ElSupernodal *s)
     single[i] = in_range ? (float)x[i] : 0.0f;
     fits &= in_range;
   }
-  /* the diagonal must stay positive (an off-diagonal value below float's range may become 0:
-   * L~ L~^T stays positive definite) */
+  /* the diagonal must stay a normal positive float (an off-diagonal value below float's range
+   * may become 0 or subnormal, an error far below the matrix's size: L~ L~^T stays positive
+   * definite) */
   const SuiteSparse_long *Super = L->super, *Pi = L->pi, *Px = L->px;
   for (size_t k = 0; k < L->nsuper && fits; k++) {
     const SuiteSparse_long nscol = Super[k + 1] - Super[k], nsrow = Pi[k + 1] - Pi[k];
     for (SuiteSparse_long j = 0; j < nscol; j++) {
-      fits &= single[Px[k] + j * nsrow + j] > 0.0f;
+      fits &= single[Px[k] + j * nsrow + j] >= FLT_MIN;
     }
   }
   if (!fits) {
