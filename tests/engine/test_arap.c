@@ -328,19 +328,8 @@ static ElMeasure check_scaled(const TmMesh *rest, const double *co, double tol, 
 static TmMesh two_spheres(int *r_split)
 {
   TmMesh a = tm_icosphere(3, 1.0), b = tm_icosphere(2, 0.8);
-  TmMesh m = {a.num_verts + b.num_verts, a.num_tris + b.num_tris, NULL, NULL, NULL, NULL};
-  m.co = bt_doubles(3 * (size_t)m.num_verts);
-  m.tris = malloc(sizeof(int) * 3 * (size_t)m.num_tris);
-  m.roles = calloc((size_t)m.num_verts, 1);
-  TM_CHECK(m.tris != NULL && m.roles != NULL, "out of memory");
-  memcpy(m.co, a.co, sizeof(double) * 3 * (size_t)a.num_verts);
-  for (int i = 0; i < 3 * b.num_verts; i++) {
-    m.co[3 * a.num_verts + i] = b.co[i] + (i % 3 == 0 ? 5.0 : 0.0);
-  }
-  memcpy(m.tris, a.tris, sizeof(int) * 3 * (size_t)a.num_tris);
-  for (int i = 0; i < 3 * b.num_tris; i++) {
-    m.tris[3 * a.num_tris + i] = b.tris[i] + a.num_verts;
-  }
+  const double right[3] = {5.0, 0.0, 0.0};
+  TmMesh m = tm_concat(&a, &b, right);
   *r_split = a.num_tris;
   tm_free(&a);
   tm_free(&b);

@@ -171,23 +171,8 @@ static void test_bind_errors(void)
     /* two disjoint grids; only the first has constraints */
     TmMesh a = grid_constrained();
     TmMesh b = tm_grid(4, 3, 1.0, 1.0, 0, 0.0);
-    TmMesh c;
-    c.num_verts = a.num_verts + b.num_verts;
-    c.num_tris = a.num_tris + b.num_tris;
-    c.co = bt_doubles(3 * (size_t)c.num_verts);
-    c.tris = bt_alloc(sizeof(int) * 3 * (size_t)c.num_tris);
-    c.roles = bt_alloc((size_t)c.num_verts);
-    c.weights = NULL;
-    memcpy(c.co, a.co, sizeof(double) * 3 * (size_t)a.num_verts);
-    for (int i = 0; i < 3 * b.num_verts; i++) {
-      c.co[3 * a.num_verts + i] = b.co[i] + (i % 3 == 2 ? 5.0 : 0.0);
-    }
-    memcpy(c.tris, a.tris, sizeof(int) * 3 * (size_t)a.num_tris);
-    for (int i = 0; i < 3 * b.num_tris; i++) {
-      c.tris[3 * a.num_tris + i] = b.tris[i] + a.num_verts;
-    }
-    memcpy(c.roles, a.roles, (size_t)a.num_verts);
-    memset(c.roles + a.num_verts, EL_ROLE_FREE, (size_t)b.num_verts);
+    const double up[3] = {0.0, 0.0, 5.0};
+    TmMesh c = tm_concat(&a, &b, up); /* b's roles: all FREE */
     ElMeshInput ci = tm_input(&c);
     char expect_vertex[64], expect_size[64];
     snprintf(expect_vertex, sizeof(expect_vertex), "vertex %d", a.num_verts);

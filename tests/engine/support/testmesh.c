@@ -37,6 +37,22 @@ void tm_free(TmMesh *m)
   memset(m, 0, sizeof(*m));
 }
 
+TmMesh tm_concat(const TmMesh *a, const TmMesh *b, const double shift[3])
+{
+  TmMesh c = tm_new(a->num_verts + b->num_verts, a->num_tris + b->num_tris);
+  memcpy(c.co, a->co, 3 * (size_t)a->num_verts * sizeof(double));
+  for (int i = 0; i < 3 * b->num_verts; i++) {
+    c.co[3 * a->num_verts + i] = b->co[i] + shift[i % 3];
+  }
+  memcpy(c.tris, a->tris, 3 * (size_t)a->num_tris * sizeof(int));
+  for (int i = 0; i < 3 * b->num_tris; i++) {
+    c.tris[3 * a->num_tris + i] = b->tris[i] + a->num_verts;
+  }
+  memcpy(c.roles, a->roles, (size_t)a->num_verts);
+  memcpy(c.roles + a->num_verts, b->roles, (size_t)b->num_verts);
+  return c;
+}
+
 TmMesh tm_copy(const TmMesh *m)
 {
   TmMesh c = tm_new(m->num_verts, m->num_tris);

@@ -62,6 +62,10 @@ void tm_free(TmMesh *m);
 /* Deep copy (exits on out-of-memory). */
 TmMesh tm_copy(const TmMesh *m);
 
+/* a's vertices and triangles, then b's moved by shift (its indices after a's), roles of both,
+ * no weights: a mesh of two unconnected parts (exits on out-of-memory). */
+TmMesh tm_concat(const TmMesh *a, const TmMesh *b, const double shift[3]);
+
 /* Fills every vertex with a deterministic pseudo-random displacement of up to `amount`
  * in each coordinate (a fixed pseudo-random sequence chosen by `stream`, so tests are
  * reproducible). */
