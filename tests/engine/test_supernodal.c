@@ -214,6 +214,22 @@ static cholmod_sparse *case_matrix(const Case *c, cholmod_common *cc)
   return grid_matrix(c->grid, c->squared, c->blocks, 1e-3, cc);
 }
 
+/* A copy of L with every value times scale (and, with round, rounded to float), and r_s the
+ * engine's solve set up on it; the caller frees both. */
+static cholmod_factor *changed_factor(
+    const cholmod_factor *L, double scale, int round, ElSupernodal *r_s, cholmod_common *cc)
+{
+  cholmod_factor *C = cholmod_l_copy_factor((cholmod_factor *)L, cc);
+  TM_CHECK(C != NULL, "copy the factor");
+  double *x = C->x;
+  for (size_t i = 0; i < (size_t)C->xsize; i++) {
+    x[i] = round ? (double)(float)(scale * x[i]) : scale * x[i];
+  }
+  memset(r_s, 0, sizeof(*r_s));
+  TM_CHECK(el_supernodal_init(r_s, C), "supernodal solve of the changed factor");
+  return C;
+}
+
 /* The solve of b on two threads (OpenMP set to two, every loop split) has the bits of expect,
  * the one-thread solve; scratch holds 3 n values. */
 static void check_two_threads(ElSupernodal *s,
@@ -355,15 +371,8 @@ static void check_case(const Case *c)
              c->name,
              res_single);
     /* the same bits as the double solve with a copy of the factor rounded to float */
-    cholmod_factor *Lr = cholmod_l_copy_factor(d.L, &cc);
-    TM_CHECK(Lr != NULL, "copy the factor");
-    double *lx = Lr->x;
-    for (size_t i = 0; i < (size_t)Lr->xsize; i++) {
-      lx[i] = (double)(float)lx[i];
-    }
     ElSupernodal rounded;
-    memset(&rounded, 0, sizeof(rounded));
-    TM_CHECK(el_supernodal_init(&rounded, Lr), "supernodal solve of the rounded factor");
+    cholmod_factor *Lr = changed_factor(d.L, 1.0, 1, &rounded, &cc);
     el_supernodal_solve3(&rounded, NULL, b, same);
     TM_CHECK(memcmp(same, xs, sizeof(double) * 3 * n) == 0,
              "%s: single precision: not the bits of the rounded factor's double solve",
@@ -387,15 +396,8 @@ static void check_case(const Case *c)
     /* refused, leaving the solves in double: a factor beyond float's range (values times
      * 1e40), and one whose diagonal would be subnormal floats (times 1e-40) */
     for (int big = 0; big < 2; big++) {
-      cholmod_factor *Ls = cholmod_l_copy_factor(d.L, &cc);
-      TM_CHECK(Ls != NULL, "copy the factor");
-      double *sx = Ls->x;
-      for (size_t i = 0; i < (size_t)Ls->xsize; i++) {
-        sx[i] *= big ? 1e40 : 1e-40;
-      }
       ElSupernodal scaled;
-      memset(&scaled, 0, sizeof(scaled));
-      TM_CHECK(el_supernodal_init(&scaled, Ls), "supernodal solve of the scaled factor");
+      cholmod_factor *Ls = changed_factor(d.L, big ? 1e40 : 1e-40, 0, &scaled, &cc);
       const size_t bytes = scaled.bytes;
       TM_CHECK(!el_supernodal_use_single(&scaled) && scaled.single == NULL &&
                    scaled.bytes == bytes,
