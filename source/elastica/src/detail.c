@@ -52,6 +52,8 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdatomic.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -313,23 +315,28 @@ fail:
   return st;
 }
 
-/* The merit of the iterate x (unknowns' displacements): the local step's energy (ARAP:
- * sum w |e' - R e|^2 / 4, the global step's objective; DEND: the same with Q) plus the soft
- * penalty 1/2 sum p_i |x_i - d_c|^2. Its positions go to b->out (vertex order), or for ARAP
- * with slots to ds->arap.X_l; the rotations to out_rot. ARAP, SR-ARAP: *r_slack = the
- * merit's rounding error (el_arap_fit_rotations), DEND: 0. */
-static double local_step(ElBind *b, const double *x, double *out_rot, double *r_slack)
+/* The positions of the iterate x (unknowns' displacements) where the local step reads them:
+ * for ARAP with slots ds->arap.X_l, otherwise b->out (vertex order). */
+static const double *local_positions(ElBind *b, const double *x)
+{
+  ElDetailState *ds = &b->detail;
+  if (ds->arap.order != NULL) {
+    el_arap_gather_unknowns(&ds->arap, &b->threads, x, b->sys.n);
+    return ds->arap.X_l;
+  }
+  el_scatter_solution(b, x, b->out);
+  return b->out;
+}
+
+/* The merit of the iterate x, whose positions X are local_positions': the local step's
+ * energy (ARAP: sum w |e' - R e|^2 / 4, the global step's objective; DEND: the same with Q)
+ * plus the soft penalty 1/2 sum p_i |x_i - d_c|^2. The rotations go to out_rot. ARAP,
+ * SR-ARAP: *r_slack = the merit's rounding error (el_arap_fit_rotations), DEND: 0. */
+static double local_fit(
+    ElBind *b, const double *x, const double *X, double *out_rot, double *r_slack)
 {
   ElDetailState *ds = &b->detail;
   double scale = 0.0;
-  const double *X = b->out;
-  if (ds->arap.order != NULL) {
-    el_arap_gather_unknowns(&ds->arap, &b->threads, x, b->sys.n);
-    X = ds->arap.X_l;
-  }
-  else {
-    el_scatter_solution(b, x, b->out);
-  }
   const double e = ds->mode == EL_DETAIL_DEND ?
                        el_dend_rotations(ds, &b->threads, b->rest, X, out_rot) :
                        el_arap_fit_rotations(
@@ -353,6 +360,12 @@ static double local_step(ElBind *b, const double *x, double *out_rot, double *r_
   return merit;
 }
 
+/* The local step at the iterate x: local_fit at its positions. */
+static double local_step(ElBind *b, const double *x, double *out_rot, double *r_slack)
+{
+  return local_fit(b, x, local_positions(b, x), out_rot, r_slack);
+}
+
 /* rhs = rhs_con + corr on the unknowns, corr from ds->rot (by vertex, or by slot). */
 static void build_rhs(ElBind *b)
 {
@@ -371,16 +384,22 @@ static void build_rhs(ElBind *b)
   }
 }
 
+/* The larger of longest and s, NaN if either is: a NaN anywhere stays the result. */
+static double longer(double longest, double s)
+{
+  if (longest != longest) {
+    return longest;
+  }
+  return s > longest || s != s ? s : longest;
+}
+
 static double max_step(const ElBind *b, const double *x, const double *y)
 {
   const size_t n = (size_t)b->sys.n;
   double step = 0.0;
   for (size_t i = 0; i < n; i++) {
     const double dx = x[i] - y[i], dy = x[n + i] - y[n + i], dz = x[2 * n + i] - y[2 * n + i];
-    const double s = sqrt(dx * dx + dy * dy + dz * dz);
-    if (!(s <= step)) {
-      step = s;
-    }
+    step = longer(step, sqrt(dx * dx + dy * dy + dz * dz));
   }
   return step;
 }
@@ -416,15 +435,18 @@ typedef struct GradientRange {
 } GradientRange;
 
 /* M is symmetric, so row j of M x is column j's entries against x: a gather, independent
- * per unknown, in parallel with a fixed split. */
+ * per unknown, in parallel with a fixed split. The right-hand side rhs_con + corr is read in
+ * the same pass (build_rhs's sum, in its order), not written out. */
 static void gradient_range(void *ctx, long lo, long hi)
 {
   const GradientRange *cx = ctx;
-  const cholmod_sparse *M = cx->b->sys.M;
+  const ElBind *b = cx->b;
+  const cholmod_sparse *M = b->sys.M;
   const SuiteSparse_long *Mp = M->p, *Mi = M->i;
   const double *Mx = M->x;
-  const size_t n = (size_t)cx->b->sys.n;
-  const double *x = cx->x, *rhs = cx->b->rhs;
+  const size_t n = (size_t)b->sys.n, nvs = (size_t)b->detail.num_verts;
+  const int *at = b->detail.arap.unknown_slot ? b->detail.arap.unknown_slot : b->sys.unknown_verts;
+  const double *x = cx->x, *rc = b->rhs_con, *corr = b->detail.corr;
   double *g = cx->g;
   for (long j = lo; j < hi; j++) {
     double s0 = 0.0, s1 = 0.0, s2 = 0.0;
@@ -434,16 +456,18 @@ static void gradient_range(void *ctx, long lo, long hi)
       s1 += Mx[p] * x[n + i];
       s2 += Mx[p] * x[2 * n + i];
     }
-    g[j] = s0 - rhs[j];
-    g[n + (size_t)j] = s1 - rhs[n + (size_t)j];
-    g[2 * n + (size_t)j] = s2 - rhs[2 * n + (size_t)j];
+    const size_t v = (size_t)at[j];
+    g[j] = s0 - (rc[j] + corr[v]);
+    g[n + (size_t)j] = s1 - (rc[n + (size_t)j] + corr[nvs + v]);
+    g[2 * n + (size_t)j] = s2 - (rc[2 * n + (size_t)j] + corr[2 * nvs + v]);
   }
 }
 
-/* g = M x - rhs: the merit's gradient at x, with rhs (b->rhs) from the rotations fitted at
- * x (the rotations' own derivative drops out, since they minimize E for this x). */
-static void merit_gradient(const ElBind *b, const double *x, double *g)
+/* g = M x - (rhs_con + corr(R)): the merit's gradient at x, with the rotations ds->rot
+ * fitted at x (their own derivative drops out, since they minimize E for this x). */
+static void merit_gradient(ElBind *b, const double *x, double *g)
 {
+  el_arap_correction(&b->detail, &b->threads, b->rest, 1.0);
   GradientRange cx = {b, x, g};
   el_parallel_range(&b->threads, (long)b->sys.n, gradient_range, &cx);
 }
@@ -458,17 +482,58 @@ static ElStatus solve_direction(ElBind *b, ElIterativeResult *res, ElError *err)
   return el_bind_solve(b, b->rhs, b->sol, res, err);
 }
 
+typedef struct TrialRange {
+  ElBind *b;
+  double *X;
+  /* the longest squared move, as the bits of a non-negative double: ordered as integers,
+   * a NaN above every number */
+  _Atomic uint64_t longest;
+} TrialRange;
+
+/* The trial iterate cand = cur - sol, its positions (local_positions') and its longest
+ * squared move from cur, in one pass. */
+static void trial_range(void *ctx, long lo, long hi)
+{
+  TrialRange *cx = ctx;
+  const ElBind *b = cx->b;
+  const ElDetailState *ds = &b->detail;
+  const size_t n = (size_t)b->sys.n;
+  const int *at = ds->arap.order != NULL ? ds->arap.unknown_slot : b->sys.unknown_verts;
+  const double *rest = ds->arap.order != NULL ? ds->arap.rest_l : b->rest;
+  const double *cur = ds->cur, *sol = b->sol;
+  double *cand = ds->cand, *X = cx->X;
+  double longest = 0.0;
+  for (long i = lo; i < hi; i++) {
+    const size_t v = 3 * (size_t)at[i];
+    double s2 = 0.0;
+    for (size_t k = 0; k < 3; k++) {
+      const size_t t = k * n + (size_t)i;
+      const double c = cur[t] - sol[t], d = c - cur[t];
+      cand[t] = c;
+      X[v + k] = rest[v + k] + c;
+      s2 += d * d;
+    }
+    longest = longer(longest, s2);
+  }
+  uint64_t bits;
+  memcpy(&bits, &longest, sizeof(bits));
+  uint64_t seen = atomic_load(&cx->longest);
+  while (bits > seen && !atomic_compare_exchange_weak(&cx->longest, &seen, bits)) {
+  }
+}
+
 /* The trial iterate ds->cand = ds->cur - b->sol, its rotations into ds->rot_cand; returns its
- * merit (local_step), and in *r_step its longest move from ds->cur (max_step). */
+ * merit (local_fit), and in *r_step its longest move from ds->cur (NaN if any is). */
 static double trial_step(ElBind *b, double *r_slack, double *r_step)
 {
   ElDetailState *ds = &b->detail;
-  const size_t n3 = 3 * (size_t)b->sys.n;
-  for (size_t i = 0; i < n3; i++) {
-    ds->cand[i] = ds->cur[i] - b->sol[i];
-  }
-  *r_step = max_step(b, ds->cand, ds->cur);
-  return local_step(b, ds->cand, ds->rot_cand, r_slack);
+  TrialRange cx = {b, ds->arap.order != NULL ? ds->arap.X_l : b->out, 0};
+  el_parallel_range(&b->threads, (long)b->sys.n, trial_range, &cx);
+  const uint64_t bits = atomic_load(&cx.longest);
+  double longest;
+  memcpy(&longest, &bits, sizeof(longest));
+  *r_step = sqrt(longest);
+  return local_fit(b, ds->cand, cx.X, ds->rot_cand, r_slack);
 }
 
 static ElStatus nonfinite_error(ElError *err)
@@ -494,7 +559,6 @@ static ElStatus quasi_newton(
   int count = *r_count;
   double gamma = 1.0; /* H_0 = gamma M^-1 */
   el_lbfgs_reset(&ds->qn);
-  build_rhs(b);
   merit_gradient(b, ds->cur, ds->grad);
   while (count < ds->max_outer) {
     int plain = ds->qn.count == 0; /* this step is the plain alternation's */
@@ -560,7 +624,6 @@ static ElStatus quasi_newton(
     if (count >= ds->max_outer || (step <= ds->stop_distance && plain)) {
       break;
     }
-    build_rhs(b);
     swap_ptr(&ds->grad, &ds->grad_prev);
     merit_gradient(b, ds->cur, ds->grad);
     if (step <= ds->stop_distance) {
