@@ -1763,9 +1763,10 @@ static void draw_bind_info(const bContext *C,
     const char *solver = info.used_cholmod ? IFACE_("Cholesky") : IFACE_("LU");
     BLI_snprintf(text,
                  sizeof(text),
-                 IFACE_("Factorized: %s%s, %.1f MB"),
+                 IFACE_("Factorized: %s%s%s, %.1f MB"),
                  solver,
                  info.fell_back ? IFACE_(" (fallback)") : "",
+                 info.single_precision ? IFACE_(", single-precision solves") : "",
                  (double)info.memory_bytes / (1024.0 * 1024.0));
   }
   else {

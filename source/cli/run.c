@@ -59,7 +59,7 @@ static void print_bind_info(const ElBindInfo *bi, const ElParams *p, double wall
       bi->num_components);
   cli_report(
       "bind info: solver used %s%s, symmetric %d, system %lld x %lld, nnz %lld, "
-      "factor nnz %lld, memory %.2f MB",
+      "factor nnz %lld%s, memory %.2f MB",
       bi->factorized ?
           (bi->used_cholmod ? "direct CHOLMOD LL^T" : "direct UMFPACK LU") :
           (p->constraint == EL_CONSTRAINT_SOFT ? "iterative (LSQR)" : "iterative (GMRES)"),
@@ -69,6 +69,7 @@ static void print_bind_info(const ElBindInfo *bi, const ElParams *p, double wall
       bi->system_size,
       bi->system_nnz,
       bi->factor_nnz,
+      bi->single_precision ? " (solves in single precision)" : "",
       (double)bi->memory_bytes / (1024.0 * 1024.0));
   if (bi->fell_back)
     cli_report("bind info: fallback reason: %s", bi->fallback_reason);

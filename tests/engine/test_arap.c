@@ -531,7 +531,8 @@ static void test_vertex_order(void)
 }
 
 /* 7. ARAP's solves read the factor in single precision (el_supernodal_use_single), only ARAP's:
- * DEND's, SR-ARAP's (with smoothing) and the linear energy's binds keep double. Against the
+ * DEND's, SR-ARAP's (with smoothing) and the linear energy's binds keep double, and the bind
+ * info says which. Against the
  * same bind in double, ARAP's result after 20 iterations moves by at most 1e-6 of the
  * diagonal, and the converged result (steps below 1e-13 of the diagonal) by at most 1e-10:
  * the gradient is exact, so the float preconditioner changes the path, not the minimum. Hard
@@ -554,6 +555,10 @@ static void test_single_precision(void)
     ElBind *b = bt_bind(&m, &p, "other mode");
     TM_CHECK(b->direct.super.L != NULL, "the bar's factor should take the supernodal solve");
     TM_CHECK(b->direct.super.single == NULL, "detail %d: the solves should stay in double", q);
+    ElBindInfo bi;
+    TM_CHECK(el_bind_info(b, &bi) == EL_OK && !bi.single_precision,
+             "detail %d: the bind info should say double",
+             q);
     el_bind_free(b);
   }
   for (int c = 0; c < EL_CONSTRAINT_COUNT; c++) {
@@ -566,6 +571,9 @@ static void test_single_precision(void)
       p.detail_tolerance = converged ? 1e-13 : 1e-300;
       ElBind *b = bt_bind(&m, &p, "single"), *bd = bt_bind(&m, &p, "double");
       TM_CHECK(b->direct.super.single != NULL, "ARAP's solves should read single precision");
+      ElBindInfo bi;
+      TM_CHECK(el_bind_info(b, &bi) == EL_OK && bi.single_precision,
+               "the bind info should say single precision");
       el_supernodal_use_double(&bd->direct.super);
       ElDeformInfo info, info_d;
       bt_deform(b, targets, out, &info, "single");

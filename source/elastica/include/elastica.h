@@ -282,6 +282,11 @@ typedef struct ElBindInfo {
   double ordering_lnz[4];
   double ordering_seconds[4]; /* wall time of each analysis */
   int ordering_chosen;
+  int single_precision; /* the direct solves read a single-precision copy of the factor (ARAP,
+                           and SR-ARAP at smoothing 0: there they only precondition the
+                           iteration, whose gradient stays in double); 0: they read it in
+                           double (every other mode, and a factor with values outside
+                           float's range) */
 } ElBindInfo;
 
 /* Fill-reducing orderings (ElBindInfo). The analysis tries AMD on systems of at most 300k

@@ -155,6 +155,7 @@ static void bind_fill_info(ElBind *b, const ElTopology *topo, int symmetric)
     in->ordering_seconds[i] = b->direct.ordering_seconds[i];
   }
   in->ordering_chosen = b->direct.ordering_chosen;
+  in->single_precision = b->use_direct && b->direct.super.single != NULL;
   const ElPartition *pt = &b->part;
   const size_t part_bytes = sizeof(int) * ((size_t)pt->num_con + (size_t)pt->num_free +
                                            (size_t)pt->num_active + 2 * (size_t)pt->num_verts) +
