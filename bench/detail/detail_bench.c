@@ -26,6 +26,7 @@
  *   elastica_detail_bench MESH.off [--up x|y|z] [--axis x|y|z] [--angle DEG]
  *       [--iterations N] [--write-roles FILE] [--measure DEFORMED.off] [--modes LIST]
  *       [--start identity|linear] (ElParams.detail_start)
+ *       [--preserve-volume 0|1] (ElParams.preserve_volume, in the detail modes)
  *       [--write-positions DIR] [--reference FILE]
  *       [--expect MODE MAX]... [--expect-volume MODE TOL]...
  */
@@ -56,6 +57,8 @@ typedef struct Setup {
   const char *reference;     /* --reference FILE: positions (3 doubles a vertex) to compare with */
   const char *positions_out; /* --write-positions DIR: each mode's result as DIR/MODE.pos */
   int linear_start;          /* --start linear: ElParams.detail_start LINEAR */
+  int preserve_volume;       /* --preserve-volume 1: ElParams.preserve_volume in the detail
+                                modes */
   Expect expect[MAX_EXPECT];
   int num_expect;
 } Setup;
@@ -224,11 +227,13 @@ static int print_measure(const Setup *s,
 int main(int argc, char **argv)
 {
   if (argc < 2) {
-    fprintf(stderr,
-            "usage: %s MESH [--up z] [--axis x] [--angle 90] [--iterations 50] "
-            "[--write-roles FILE] [--measure DEFORMED] [--modes bending,membrane,dend,"
-            "arap,srarap] [--start identity|linear] [--write-positions DIR] [--reference FILE]\n",
-            argv[0]);
+    fprintf(
+        stderr,
+        "usage: %s MESH [--up z] [--axis x] [--angle 90] [--iterations 50] "
+        "[--write-roles FILE] [--measure DEFORMED] [--modes bending,membrane,dend,"
+        "arap,srarap] [--start identity|linear] [--preserve-volume 0|1] [--write-positions DIR] "
+        "[--reference FILE]\n",
+        argv[0]);
     return 2;
   }
   Setup s = {2, 0, 90.0, 50, 0.0, -1.0, NULL, NULL, "bending,membrane,dend,arap,srarap"};
@@ -261,6 +266,9 @@ int main(int argc, char **argv)
     }
     else if (!strcmp(argv[a], "--start")) {
       s.linear_start = !strcmp(argv[a + 1], "linear");
+    }
+    else if (!strcmp(argv[a], "--preserve-volume")) {
+      s.preserve_volume = atoi(argv[a + 1]) != 0;
     }
     else if (!strcmp(argv[a], "--smoothing")) {
       s.smoothing = atof(argv[a + 1]);
@@ -374,6 +382,7 @@ int main(int argc, char **argv)
     if (s.smoothing >= 0.0) {
       p.rotation_smoothing = s.smoothing;
     }
+    p.preserve_volume = s.preserve_volume && p.detail != EL_DETAIL_NONE;
     const char *ds = getenv("DETAIL_STRENGTH");
     if (ds) {
       p.detail_strength = atof(ds);

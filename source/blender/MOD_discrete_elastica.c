@@ -380,6 +380,9 @@ static void params_from_modifier(const DiscreteElasticaModifierData *demd, ElPar
   r_params->detail_strength = demd->detail_strength;
   r_params->detail_tolerance = demd->detail_tolerance;
   r_params->rotation_smoothing = demd->rotation_smoothing;
+  /* Only the detail modes restore the volume (the panel greys the option out otherwise). */
+  r_params->preserve_volume = demd->detail != MOD_DELASTICA_DETAIL_NONE &&
+                              (demd->flag & MOD_DELASTICA_PRESERVE_VOLUME) != 0;
 }
 
 static bool params_equal(const ElParams *a, const ElParams *b)
@@ -391,7 +394,8 @@ static bool params_equal(const ElParams *a, const ElParams *b)
          a->allow_fallback == b->allow_fallback && a->detail == b->detail &&
          a->detail_iterations == b->detail_iterations &&
          a->detail_strength == b->detail_strength && a->detail_tolerance == b->detail_tolerance &&
-         a->rotation_smoothing == b->rotation_smoothing;
+         a->rotation_smoothing == b->rotation_smoothing &&
+         a->preserve_volume == b->preserve_volume;
 }
 
 static uint64_t hash_words(uint64_t h, const void *data, size_t len)
@@ -1942,6 +1946,7 @@ static void detail_panel_draw(const bContext *UNUSED(C), Panel *panel)
   if (detail == MOD_DELASTICA_DETAIL_SR_ARAP) {
     uiItemR(col, ptr, "rotation_smoothing", 0, NULL, ICON_NONE);
   }
+  uiItemR(col, ptr, "use_preserve_volume", 0, NULL, ICON_NONE);
 }
 
 static void panelRegister(ARegionType *region_type)

@@ -70,6 +70,8 @@ const char *cli_help_text =
     "  --rotation-smoothing A  SR-ARAP alpha (times the mean vertex area), >= 0 [1]\n"
     "  --detail-start identity|linear  first deform's rotations: the identity, or fitted\n"
     "                        to the linear solution (binds it too)          [identity]\n"
+    "  --preserve-volume     detail modes: move each result by the least-energy\n"
+    "                        displacement that restores the rest volume (closed meshes)\n"
     "\n"
     "RUN\n"
     "  --frames N            deform N frames, frame f using the fraction f/N of the motion\n"

@@ -140,7 +140,7 @@ const char *cli_enum_name(const CliNames *names, int v)
 
 /* The engine options: each sets one ElParams field, checked against the range that
  * el_bind accepts (params.c), so that a bad value is a usage error here. */
-typedef enum OptKind { OPT_ENUM, OPT_REAL, OPT_INT, OPT_CLEAR } OptKind;
+typedef enum OptKind { OPT_ENUM, OPT_REAL, OPT_INT, OPT_CLEAR, OPT_SET } OptKind;
 typedef struct EngineOpt {
   const char *name;
   OptKind kind;
@@ -173,6 +173,7 @@ static const EngineOpt engine_opts[] = {
     {"--detail-strength", OPT_REAL, FIELD(detail_strength), NULL, 0.0, HUGE_VAL, 1, 0},
     {"--rotation-smoothing", OPT_REAL, FIELD(rotation_smoothing), NULL, 0.0, HUGE_VAL, 0, 0},
     {"--detail-start", OPT_ENUM, FIELD(detail_start), cli_detail_start_names, 0, 0, 0, 0},
+    {"--preserve-volume", OPT_SET, FIELD(preserve_volume), NULL, 0, 0, 0, 0},
 };
 #undef FIELD
 
@@ -185,8 +186,8 @@ int cli_parse_engine_opt(CliArgs *a, const char *opt, ElParams *p, int *rc)
   if (!o)
     return 0;
   char *field = (char *)p + o->offset;
-  if (o->kind == OPT_CLEAR) {
-    *(int *)field = 0;
+  if (o->kind == OPT_CLEAR || o->kind == OPT_SET) {
+    *(int *)field = o->kind == OPT_SET;
     return 1;
   }
   int bad = 0;

@@ -173,6 +173,12 @@ int cli_run_deform(const CliMesh *m,
                  ro->frames,
                  detail_label(params->detail),
                  di.detail_iterations);
+    if (params->preserve_volume)
+      cli_report("frame %d/%d: volume %.6f of rest before the correction, %s",
+                 f,
+                 ro->frames,
+                 di.volume_before,
+                 di.volume_restored ? "restored" : "not restored (no root near the result)");
     if (ro->out_frames) {
       char path[4096];
       snprintf(path, sizeof(path), ro->out_frames, f);

@@ -180,6 +180,23 @@ def test_nonmanifold_and_degenerate_faces_bind():
           "the doubles do not follow the vertex they sit on")
 
 
+def test_preserve_volume_needs_a_closed_mesh():
+    """Preserve Volume on an open mesh (a grid): Bind reports that it needs a closed mesh, the
+    panel shows it and the mesh passes through unchanged; turned off, the same mesh binds."""
+    reset_scene()
+    ob = grid_plane(nx=8, ny=8, size=2.0, quads=False)
+    slab_group(ob, "Fixed", 0, "<", -0.95)
+    slab_group(ob, "Handle", 0, ">", 0.95)
+    md = add_elastica(ob, detail_type="ARAP", use_preserve_volume=True)
+    res = bind(ob, md)
+    check(isinstance(res, str) and "closed" in res, "Bind should report an error: %r" % (res,))
+    check(not md.is_bound, "bound an open mesh with preserve volume")
+    expect_error(ob, md, "closed mesh")
+    md.use_preserve_volume = False
+    res = bind(ob, md)
+    check(res == {"FINISHED"} and md.is_bound, "bind failed: %r %r" % (res, md.error_message))
+
+
 def test_unbind_restores_input():
     ob, empty, fixed, handle = small_bar()
     md = add_elastica(ob, handle_object=empty)
@@ -195,4 +212,4 @@ def test_unbind_restores_input():
 run([test_faces_changed_same_vertex_count, test_points_only_mesh,
      test_nonmanifold_and_degenerate_faces_bind, test_no_group, test_empty_group, test_missing_group_after_bind, test_vertex_count_changed,
      test_nan_handle_coordinate, test_unconstrained_component_is_singular,
-     test_unbind_restores_input])
+     test_preserve_volume_needs_a_closed_mesh, test_unbind_restores_input])

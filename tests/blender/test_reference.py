@@ -168,7 +168,47 @@ def test_sr_arap_rotation_smoothing_matches_cli():
     check(to_default > 1e-4, "rotation smoothing not passed on (%.3g)" % to_default)
 
 
+def enclosed_volume(ob, co):
+    """The volume the triangulated mesh with positions `co` encloses (about its mean)."""
+    me = ob.data
+    me.calc_loop_triangles()
+    tri = np.empty(len(me.loop_triangles) * 3, dtype=np.int32)
+    me.loop_triangles.foreach_get("vertices", tri)
+    p = co[tri.reshape(-1, 3)] - co.mean(axis=0)
+    return float(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6.0)
+
+
+def test_preserve_volume_matches_cli():
+    """Preserve Volume in As Rigid As Possible, in the first evaluation after binding (cold
+    start, the default 10 iterations, as the CLI runs): the modifier equals the CLI's `--detail
+    arap --preserve-volume` to 5e-8 of the bounding-box diagonal, encloses the rest volume to
+    the float positions' rounding (1e-6), and differs from the result without it by far more
+    (so the setting is passed on)."""
+    ob, md, empty, fixed, handle, bind_world = build_scene(detail_type="ARAP",
+                                                           use_preserve_volume=True)
+    check(md.use_preserve_volume, "preserve volume is off")
+    bpy.context.scene.frame_set(16)
+    got = evaluated_coords(ob)
+    check(md.error_message == "", "preserve volume: error %r" % md.error_message)
+    rest = coords(ob.data)
+    diag = float(np.linalg.norm(rest.max(axis=0) - rest.min(axis=0)))
+    T = handle_matrix(ob, empty, bind_world)
+    ref = cli_deform(ob, fixed, handle, T, ["--detail", "arap", "--preserve-volume"])
+    off = cli_deform(ob, fixed, handle, T, ["--detail", "arap"])
+    err = float(np.abs(got - ref).max()) / diag
+    to_off = float(np.abs(got - off).max()) / diag
+    v0 = enclosed_volume(ob, rest)
+    ratio, ratio_off = enclosed_volume(ob, got) / v0, enclosed_volume(ob, off) / v0
+    print("preserve volume: %.3g of the bbox diagonal to the CLI, %.3g to the result without; "
+          "volume ratio %.8f (without: %.6f)" % (err, to_off, ratio, ratio_off))
+    check(err < 5e-8, "preserve volume: modifier differs from the CLI by %.3g of the diagonal"
+          % err)
+    check(abs(ratio - 1.0) < 1e-6, "preserve volume: volume ratio %.8f" % ratio)
+    check(abs(ratio_off - 1.0) > 1e-3, "the volume changed too little to test (%.6f)" % ratio_off)
+    check(to_off > 1e-4, "preserve volume not passed on (%.3g)" % to_off)
+
+
 run([test_keyframed_empty_matches_engine, test_other_settings_match_engine,
-     test_sr_arap_rotation_smoothing_matches_cli,
+     test_sr_arap_rotation_smoothing_matches_cli, test_preserve_volume_matches_cli,
      test_soft_constraints_match_engine_and_differ_from_hard,
      test_warm_start_resets_when_the_bind_changes])

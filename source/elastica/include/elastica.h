@@ -199,6 +199,11 @@ typedef struct ElParams {
   double rotation_smoothing;
   /* Detail modes: the start without a warm start, default EL_DETAIL_START_IDENTITY. */
   ElDetailStart detail_start;
+  /* Detail modes: 1 moves each result by the least-energy displacement that restores the
+   * volume the rest mesh encloses (exactly, up to rounding; see ElDeformInfo.volume_restored),
+   * default 0. The mesh must be closed (el_bind: EL_ERR_INVALID_ARGUMENT otherwise); 1 with
+   * detail NONE is EL_ERR_INVALID_ARGUMENT. */
+  int preserve_volume;
   ElProgressFn progress; /* bind progress and cancel, default NULL (none); a deform
                             never calls it */
   void *progress_user;   /* passed to progress, default NULL */
@@ -323,6 +328,11 @@ typedef struct ElDeformInfo {
   ElDeformPath path; /* which path computed the positions */
   int built_factor;  /* this call built and factored the system (first general-path
                         deform of an imported handle); it allocated */
+  /* preserve_volume: the iteration's result's enclosed volume over the rest mesh's, and
+   * whether the result was moved to enclose the rest volume (0: the correction's equation had
+   * no root near the result, which is then the iteration's, unchanged); 0 and 0 otherwise */
+  double volume_before;
+  int volume_restored;
 } ElDeformInfo;
 
 /* targets: 3 * num_verts positions; only the entries of FIXED and HANDLE vertices are

@@ -220,6 +220,8 @@ ElStatus el_deform_general(ElBind *b, const double *targets, ElDeformInfo *r_inf
   r_info->residual = b->use_direct ? 0.0 : res.residual;
   r_info->converged = b->use_direct ? 1 : res.converged;
   r_info->detail_iterations = outer;
+  r_info->volume_before = b->use_detail ? b->detail.volume_before : 0.0;
+  r_info->volume_restored = b->use_detail ? b->detail.volume_restored : 0;
   r_info->path = EL_PATH_GENERAL;
   return EL_OK;
 }

@@ -85,6 +85,7 @@ void el_detail_free(ElDetailState *ds, cholmod_common *cc)
   }
   el_dend_free(&ds->dend);
   el_arap_free(&ds->arap, cc);
+  el_volume_free(&ds->volume);
   free(ds->tris);
   free(ds->corner_start);
   free(ds->corners);
@@ -292,6 +293,10 @@ ElStatus el_detail_setup(ElDetailState *ds,
     K = A;
   }
   st = alloc_acceleration(ds, part, params->constraint == EL_CONSTRAINT_SOFT, err);
+  if (st == EL_OK && params->preserve_volume) {
+    st = el_volume_setup(&ds->volume, topo, rest, err);
+    ds->bytes += ds->volume.bytes;
+  }
   if (st != EL_OK) {
     goto fail;
   }
@@ -536,6 +541,45 @@ static double trial_step(ElBind *b, double *r_slack, double *r_step)
   return local_fit(b, ds->cand, cx.X, ds->rot_cand, r_slack);
 }
 
+/* Preserve Volume (volume.c): ds->cur += t z, z = K^-1 grad V(X) on the unknowns (X the
+ * positions of ds->cur), t the root of V(X + t z) = V(rest) that Newton's method reaches from
+ * 0; without one ds->cur stays. Sets ds->volume_before and ds->volume_restored. */
+static ElStatus restore_volume(ElBind *b, ElIterativeResult *res, ElError *err)
+{
+  ElDetailState *ds = &b->detail;
+  ElVolume *vol = &ds->volume;
+  const size_t n = (size_t)b->sys.n;
+  const int *uv = b->sys.unknown_verts;
+  el_scatter_solution(b, ds->cur, b->out);
+  el_volume_gradient(vol, b->out, vol->grad, ds->num_verts);
+  for (size_t k = 0; k < 3; k++) {
+    for (size_t i = 0; i < n; i++) {
+      b->rhs[k * n + i] = vol->grad[3 * (size_t)uv[i] + k];
+    }
+  }
+  const ElStatus st = solve_direction(b, res, err);
+  if (st != EL_OK) {
+    return st;
+  }
+  /* z by vertex: 0 at the constrained vertices (hard) */
+  memset(vol->grad, 0, sizeof(double) * 3 * (size_t)ds->num_verts);
+  for (size_t k = 0; k < 3; k++) {
+    for (size_t i = 0; i < n; i++) {
+      vol->grad[3 * (size_t)uv[i] + k] = b->sol[k * n + i];
+    }
+  }
+  double d[4], t = 0.0;
+  el_volume_polynomial(vol->tris, NULL, NULL, vol->num_tris, vol->center, b->out, vol->grad, d);
+  ds->volume_before = d[0] / vol->rest_volume;
+  ds->volume_restored = el_volume_root(d, vol->rest_volume, &t);
+  if (ds->volume_restored) {
+    for (size_t i = 0; i < 3 * n; i++) {
+      ds->cur[i] += t * b->sol[i];
+    }
+  }
+  return EL_OK;
+}
+
 static ElStatus nonfinite_error(ElError *err)
 {
   return el_error_set(err,
@@ -719,6 +763,9 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
     memcpy(ds->warm, X, sizeof(double) * 3 * nvs);
     memcpy(ds->last_rhs, b->rhs_con, sizeof(double) * 3 * n);
     ds->have_warm = 1;
+    /* the rest shape encloses the rest volume */
+    ds->volume_before = ds->volume.tris != NULL ? 1.0 : 0.0;
+    ds->volume_restored = ds->volume.tris != NULL;
     return EL_OK;
   }
 
@@ -769,6 +816,12 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
   if (count < ds->max_outer && !done) {
     st = el_detail_uses_quasi_newton(ds) ? quasi_newton(b, res, &count, merit, slack, err) :
                                            accelerated_alternation(b, res, &count, merit, err);
+    if (st != EL_OK) {
+      return st;
+    }
+  }
+  if (ds->volume.tris != NULL) {
+    st = restore_volume(b, res, err);
     if (st != EL_OK) {
       return st;
     }

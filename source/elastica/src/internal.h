@@ -150,6 +150,42 @@ void el_topology_free(ElTopology *topo);
  * order most of its triangles have; +1 for unused triangles. EL_ERR_NO_MEMORY. */
 ElStatus el_orient_triangles(const ElTopology *topo, signed char *r_sign, ElError *err);
 
+/* ---- enclosed volume (volume.c) --------------------------------------------------- */
+/* Every edge of a used triangle lies in exactly two used triangles (and there is one). */
+int el_mesh_is_closed(const ElTopology *topo);
+/* The mean of the used triangles' corners. */
+void el_mean_corner(const ElTopology *topo, const double *co, double r_o[3]);
+/* V(X + t Z) = d0 + d1 t + d2 t^2 + d3 t^3, V the volume sum_t s_t det(x_a - o, x_b - o,
+ * x_c - o) / 6 over the triangles (sign NULL: all +1; tri_ok NULL: all used; Z NULL: d0
+ * only, the others 0). X and Z interleaved, 3 per vertex. */
+void el_volume_polynomial(const int *tris,
+                          const signed char *sign,
+                          const unsigned char *tri_ok,
+                          int num_tris,
+                          const double o[3],
+                          const double *X,
+                          const double *Z,
+                          double r_d[4]);
+/* Preserve Volume's bind-time part: the used triangles in one consistent orientation, the
+ * rest mesh's mean corner and volume, and a 3 * num_verts scratch. */
+typedef struct ElVolume {
+  int num_tris;
+  int *tris;
+  double center[3];
+  double rest_volume;
+  double *grad; /* 3 * num_verts: the volume's gradient, then the correction, by vertex */
+  size_t bytes;
+} ElVolume;
+/* EL_ERR_INVALID_ARGUMENT for a mesh that is not closed or encloses no volume;
+ * EL_ERR_NO_MEMORY. */
+ElStatus el_volume_setup(ElVolume *vol, const ElTopology *topo, const double *rest, ElError *err);
+void el_volume_free(ElVolume *vol);
+/* g = dV/dX at X (interleaved, 3 per vertex; 0 at vertices of no triangle). */
+void el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num_verts);
+/* The root t of d0 + d1 t + d2 t^2 + d3 t^3 = target reached by Newton's method from 0, to
+ * the cubic's rounding; 0 if it is not reached (or not finite). */
+int el_volume_root(const double d[4], double target, double *r_t);
+
 /* ---- geometry helpers (geometry.c) -------------------------------------------------- */
 /* Guarded cotangent of the angle between a and b: dot / max(|a x b|, eps), clamped to
  * [-EL_COT_MAX, EL_COT_MAX]. */

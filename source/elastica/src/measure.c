@@ -7,11 +7,9 @@
  *                   proper rotation of vertex i's 1-ring with uniform weights
  *                   (el_best_rotation); 0 for any rigid motion, scale-free;
  *   volume ratio    for a closed mesh (every edge of a used triangle in exactly two used
- *                   triangles), sum_t s_t det(x0 - o, x1 - o, x2 - o) / 6 deformed over rest,
- *                   o the mean corner of each mesh, rest and deformed (the same volume,
- *                   without the cancellation of a mesh far from the origin), s_t the
- *                   triangle's orientation sign (orientation.c: each part ordered as most
- *                   of its faces are, so a few reversed faces do not change the volume);
+ *                   triangles), the enclosed volume deformed over rest (volume.c: about
+ *                   the mean corner of each mesh, each triangle in one consistent
+ *                   orientation);
  *   edge change     mean over unique edges of used triangles of |l' - l| / l (edges of
  *                   length 0 skipped).
  */
@@ -22,86 +20,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The enclosed volume, sum_t det(x0 - o, x1 - o, x2 - o) / 6 about o the mean of the used
- * triangles' corners: for a closed mesh the same volume about any point, but about a point far
- * from the mesh the determinants are large and cancel (a mesh 1e6 away from the origin lost
- * every digit), so about one inside it. */
+/* The enclosed volume about the mesh's mean corner (volume.c). */
 static double signed_volume(const ElTopology *topo, const signed char *sign, const double *co)
 {
-  double o[3] = {0.0, 0.0, 0.0};
-  size_t corners = 0;
-  for (int t = 0; t < topo->num_tris; t++) {
-    if (!topo->tri_ok[t]) {
-      continue;
-    }
-    for (int k = 0; k < 3; k++) {
-      const double *x = co + 3 * (size_t)topo->tris[3 * t + k];
-      o[0] += x[0];
-      o[1] += x[1];
-      o[2] += x[2];
-    }
-    corners += 3;
-  }
-  if (corners == 0) {
-    return 0.0;
-  }
-  for (int k = 0; k < 3; k++) {
-    o[k] /= (double)corners;
-  }
-  double v = 0.0;
-  for (int t = 0; t < topo->num_tris; t++) {
-    if (!topo->tri_ok[t]) {
-      continue;
-    }
-    const double *p = co + 3 * (size_t)topo->tris[3 * t];
-    const double *q = co + 3 * (size_t)topo->tris[3 * t + 1];
-    const double *r = co + 3 * (size_t)topo->tris[3 * t + 2];
-    const double a[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
-    const double b[3] = {q[0] - o[0], q[1] - o[1], q[2] - o[2]};
-    const double c[3] = {r[0] - o[0], r[1] - o[1], r[2] - o[2]};
-    v += sign[t] * (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-                    a[2] * (b[0] * c[1] - b[1] * c[0]));
-  }
-  return v / 6.0;
-}
-
-/* Every edge of a used triangle lies in exactly two used triangles: counts, per vertex pair
- * (i < j, in the sorted adjacency), the corners that see the edge. */
-static int mesh_is_closed(const ElTopology *topo, int *count)
-{
-  const int nv = topo->num_verts;
-  memset(count, 0, sizeof(int) * (size_t)topo->vert_adj_start[nv]);
-  for (int t = 0; t < topo->num_tris; t++) {
-    if (!topo->tri_ok[t]) {
-      continue;
-    }
-    for (int k = 0; k < 3; k++) {
-      int i = topo->tris[3 * t + k], j = topo->tris[3 * t + (k + 1) % 3];
-      if (i > j) {
-        const int s = i;
-        i = j;
-        j = s;
-      }
-      for (int q = topo->vert_adj_start[i]; q < topo->vert_adj_start[i + 1]; q++) {
-        if (topo->vert_adj[q] == j) {
-          count[q]++;
-          break;
-        }
-      }
-    }
-  }
-  int any = 0;
-  for (int i = 0; i < nv; i++) {
-    for (int q = topo->vert_adj_start[i]; q < topo->vert_adj_start[i + 1]; q++) {
-      if (topo->vert_adj[q] > i) {
-        any = 1;
-        if (count[q] != 2) {
-          return 0;
-        }
-      }
-    }
-  }
-  return any;
+  double o[3], d[4];
+  el_mean_corner(topo, co, o);
+  el_volume_polynomial(topo->tris, sign, topo->tri_ok, topo->num_tris, o, co, NULL, d);
+  return d[0];
 }
 
 ElStatus el_measure(const ElMeshInput *rest,
@@ -174,13 +99,7 @@ ElStatus el_measure(const ElMeshInput *rest,
   }
   r_measure->rigidity_error = den > 0.0 ? num / den : 0.0;
   r_measure->mean_edge_change = edges > 0 ? change / (double)edges : 0.0;
-  int *count = malloc(sizeof(int) * ((size_t)topo.vert_adj_start[topo.num_verts] + 1));
-  if (count == NULL) {
-    el_topology_free(&topo);
-    return el_error_set(err, EL_ERR_NO_MEMORY, "out of memory measuring the mesh's closedness");
-  }
-  r_measure->closed = mesh_is_closed(&topo, count);
-  free(count);
+  r_measure->closed = el_mesh_is_closed(&topo);
   if (r_measure->closed) {
     /* each triangle with the sign of one orientation (orientation.c): a mesh whose faces
      * are ordered inconsistently still encloses its volume */

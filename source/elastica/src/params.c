@@ -30,6 +30,7 @@ void el_params_default(ElParams *params)
   params->detail_strength = 100.0;
   params->rotation_smoothing = 1.0;
   params->detail_start = EL_DETAIL_START_IDENTITY;
+  params->preserve_volume = 0;
   params->progress = NULL;
   params->progress_user = NULL;
 }
@@ -145,6 +146,18 @@ ElStatus el_validate_params(const ElParams *params, ElError *err)
                         (int)params->detail_start,
                         EL_DETAIL_START_IDENTITY,
                         EL_DETAIL_START_LINEAR);
+  }
+  if (params->preserve_volume != 0 && params->preserve_volume != 1) {
+    return el_error_set(err,
+                        EL_ERR_INVALID_ARGUMENT,
+                        "preserve volume %d is invalid; it must be 0 (off) or 1 (on)",
+                        params->preserve_volume);
+  }
+  if (params->preserve_volume && params->detail == EL_DETAIL_NONE) {
+    return el_error_set(err,
+                        EL_ERR_INVALID_ARGUMENT,
+                        "preserve volume works with a detail mode (DEND, ARAP or SR-ARAP), not "
+                        "with detail none");
   }
   el_error_clear(err);
   return EL_OK;

@@ -442,6 +442,9 @@ typedef struct ElDetailState {
   int have_warm;
   ElDend dend;
   ElArap arap;
+  ElVolume volume;      /* preserve_volume (volume.c); tris NULL when off */
+  double volume_before; /* the last deform's ElDeformInfo.volume_before and volume_restored */
+  int volume_restored;
   size_t bytes;
 } ElDetailState;
 
