@@ -9,7 +9,7 @@
  *     measure ratios up to ~1.4e2, the soft ones (whose condition number carries the
  *     penalty lambda = 1e3) up to ~5e3; the measured ratio is printed;
  *  2. no allocation in a deform, checked two ways for CHOLMOD, UMFPACK, GMRES, LSQR, DEND
- *     and ARAP, double and float API:
+ *     and ARAP (and both with preserve volume, on a closed bar), double and float API:
  *       a. the handle's cholmod_common: malloc_count, memory_inuse and memory_usage (peak)
  *          are unchanged across deforms (any CHOLMOD allocation would raise the peak or
  *          the count);
@@ -183,15 +183,19 @@ static void test_direct_vs_iterative(void)
 
 /* ---- 2. no allocation ---------------------------------------------------------------- */
 
-/* split_solve: a finer grid whose factor splits, with every parallel loop and the split
- * solve on two threads (the bind must have started OpenMP's threads: this case runs before
- * any other parallel region of the process). */
-static void check_no_alloc_on(const ElParams *p, const char *what, int split_solve)
+/* The mesh of a no-allocation check: make_grid's; a finer grid whose factor splits, with
+ * every parallel loop and the split solve on two threads (the bind must have started OpenMP's
+ * threads: this case runs before any other parallel region of the process); or a closed bar
+ * (for preserve_volume). */
+typedef enum NoAllocMesh { NA_GRID, NA_SPLIT_GRID, NA_CLOSED_BAR } NoAllocMesh;
+
+static void check_no_alloc_on(const ElParams *p, const char *what, NoAllocMesh kind)
 {
-  TmMesh m = make_grid();
-  if (split_solve) {
-    tm_free(&m);
-    m = tm_grid(60, 40, 2.0, 1.5, 2, 0.25);
+  const int split_solve = kind == NA_SPLIT_GRID;
+  TmMesh m = kind == NA_GRID ? make_grid() :
+                               (split_solve ? tm_grid(60, 40, 2.0, 1.5, 2, 0.25) :
+                                              tm_box_bar(16, 4, 4, 2.0, 0.5, 0.5));
+  if (kind != NA_GRID) {
     bt_roles_by_x(&m, 0.1, 1.9);
   }
   const size_t n3 = 3 * (size_t)m.num_verts;
@@ -248,7 +252,7 @@ static void check_no_alloc_on(const ElParams *p, const char *what, int split_sol
 
 static void check_no_alloc(const ElParams *p, const char *what)
 {
-  check_no_alloc_on(p, what, 0);
+  check_no_alloc_on(p, what, NA_GRID);
 }
 
 static void test_no_alloc(void)
@@ -277,7 +281,7 @@ static void test_no_alloc(void)
     tm_free(&m);
   }
 #endif
-  check_no_alloc_on(&p, "CHOLMOD hard, split solve on two threads", 1);
+  check_no_alloc_on(&p, "CHOLMOD hard, split solve on two threads", NA_SPLIT_GRID);
   check_no_alloc(&p, "CHOLMOD hard");
   p.constraint = EL_CONSTRAINT_SOFT;
   check_no_alloc(&p, "CHOLMOD soft");
@@ -302,6 +306,11 @@ static void test_no_alloc(void)
   check_no_alloc(&p, "ARAP CHOLMOD");
   p.constraint = EL_CONSTRAINT_SOFT;
   check_no_alloc(&p, "ARAP soft");
+  p.preserve_volume = 1;
+  check_no_alloc_on(&p, "ARAP soft, preserve volume", NA_CLOSED_BAR);
+  p.constraint = EL_CONSTRAINT_HARD;
+  p.detail = EL_DETAIL_DEND;
+  check_no_alloc_on(&p, "DEND, preserve volume", NA_CLOSED_BAR);
 }
 
 /* ---- 3./4. iteration cap and warm start ------------------------------------------- */
