@@ -3,7 +3,7 @@ groups nor hashes the rest mesh (the key check relies on the depsgraph's update 
 key_is_current in the modifier). These tests change what the bind depends on after several
 such evaluations and check that the next evaluation sees it: a triangulation changed with the
 same vertex, edge and face counts, a vertex moved out of the handle group, a soft weight
-changed, and the group changed while the modifier is switched off. Each result must equal that of a second object, identical after the change, bound
+changed, Preserve Volume turned on, and the group changed while the modifier is switched off. Each result must equal that of a second object, identical after the change, bound
 afresh (the same engine input, so the same positions)."""
 import math
 import os
@@ -113,6 +113,17 @@ def test_soft_weight_changed():
     compare_with_twin("soft weight", ob, twin, md, md_twin, empty, before)
 
 
+def test_preserve_volume_turned_on():
+    """As Rigid As Possible, then Preserve Volume turned on after bind: the next evaluation
+    rebuilds the handle with it (and starts cold, as the twin bound afresh does)."""
+    ob, twin, md, md_twin, empty, fixed, handle = two_bars(detail_type="ARAP")
+    animate(ob, empty)
+    before = pose_result(ob, empty)
+    md.use_preserve_volume = True
+    md_twin.use_preserve_volume = True
+    compare_with_twin("preserve volume", ob, twin, md, md_twin, empty, before)
+
+
 def test_handle_group_changed_while_disabled():
     """The modifier off while the group changes (a weight-painting workflow): the change is
     consumed by an update that does not evaluate the modifier, and must still be seen when it
@@ -131,4 +142,4 @@ def test_handle_group_changed_while_disabled():
 
 
 run([test_triangulation_changed_same_counts, test_handle_group_changed, test_soft_weight_changed,
-     test_handle_group_changed_while_disabled])
+     test_preserve_volume_turned_on, test_handle_group_changed_while_disabled])
