@@ -1501,6 +1501,13 @@ static void discrete_elastica_do(DiscreteElasticaModifierData *demd,
                              info.iterations,
                              info.residual);
   }
+  else if (rt->params.preserve_volume && !info.volume_restored) {
+    BKE_modifier_set_warning(ob,
+                             md,
+                             "Preserve Volume: this pose's volume (%.3g of the rest) could not be "
+                             "restored",
+                             info.volume_before);
+  }
 }
 
 #else /* WITH_MOD_DISCRETE_ELASTICA */

@@ -72,6 +72,7 @@ const char *cli_help_text =
     "                        to the linear solution (binds it too)          [identity]\n"
     "  --preserve-volume     detail modes: move each result by the least-energy\n"
     "                        displacement that restores the rest volume (closed meshes)\n"
+    "                                                                          [off]\n"
     "\n"
     "RUN\n"
     "  --frames N            deform N frames, frame f using the fraction f/N of the motion\n"

@@ -11,17 +11,25 @@
  *     relative, every coordinate of a few vertices of a jittered bar);
  *  3. Preserve Volume: the jittered bar, handle turned 90 degrees, in DEND, ARAP and SR-ARAP,
  *     hard and soft: the result encloses the rest volume to 1e-9 (el_measure), where without
- *     it the volume is off by more than 1e-4 (measured 5e-4 to 6e-3); ElDeformInfo.volume_before
- * equals the volume ratio of the run without it (the same iteration, to 1e-9) and volume_restored
- * is 1; the hard constraints hold bit for bit; the rigidity error stays within 1.1 x the one
- *     without (measured: lower on this bar);
- *  4. ARAP and SR-ARAP: a rigid motion of every vertex still returns that motion (to 1e-9 of
- *     the diagonal: its volume is already right; DEND does not return rigid motions exactly,
- *     test_dend); in every mode targets at rest return the rest shape bit for bit;
- *  5. the same targets again return the same bits without a solve;
- *  6. errors: an open mesh (a grid) with preserve_volume is EL_ERR_INVALID_ARGUMENT, with a
+ *     it the volume is off by more than 1e-4 (measured 5e-4 to 6e-3);
+ *     ElDeformInfo.volume_before equals the volume ratio of the run without it (the same
+ *     iteration, to 1e-9) and volume_restored is 1; the hard constraints hold bit for bit; the
+ *     rigidity error stays within 1.1 x the one without (measured: up to 0.3 % higher); the
+ *     same targets again return the same bits;
+ *  4. the same with DEND on the mean-value Laplacian (a non-symmetric system, LU) and with ARAP
+ *     on the iterative solvers (GMRES hard, LSQR soft);
+ *  5. frames: ARAP run to its tolerance, then targets moved by 1e-9 of the diagonal: the warm
+ *     start stops after one solve (it measures from the iteration's own result, not the
+ *     corrected one), both results keep the volume, and the same targets again take no solve;
+ *  6. ARAP: a rigid motion of every constrained vertex still returns that motion of the whole
+ *     mesh (to 1e-9 of the diagonal: its volume is already right; DEND's and SR-ARAP's
+ *     iterations do not reach a rigid motion this closely); in every mode targets at rest
+ *     return the rest shape bit for bit;
+ *  7. errors: an open mesh (a grid) with preserve_volume is EL_ERR_INVALID_ARGUMENT, with a
  *     message that names the closed mesh; so is preserve_volume with detail none, and a value
  *     other than 0 and 1.
+ * And in 1: el_volume_root refuses a root behind a turn of the cubic and finds a monotone
+ * cubic's root.
  */
 #include "bindtest.h"
 #include "solver.h"
@@ -102,6 +110,13 @@ static void test_cubic(void)
   const double t_want = (cbrt(1.5) - 1.0) / s;
   TM_CHECK(fabs(t - t_want) <= 1e-12, "root %.15g, want %.15g", t, t_want);
   TM_CHECK(vol.rest_volume == d[0], "the rest volume");
+  /* (t - 3)(t^2 + 1): Newton's method from 0 lands on its root 3 at once, but the cubic turns
+   * twice on the way (the volume would first move away from its target): refused */
+  const double turning[4] = {-3.0, 1.0, -3.0, 1.0};
+  TM_CHECK(!el_volume_root(turning, 0.0, &t), "a root behind two turns was accepted (%g)", t);
+  /* a monotone cubic, t^3 + t - 10: its root 2 */
+  const double rising[4] = {-10.0, 1.0, 0.0, 1.0};
+  TM_CHECK(el_volume_root(rising, 0.0, &t) && fabs(t - 2.0) <= 1e-12, "root %.15g, want 2", t);
   free(Z);
   el_volume_free(&vol);
   el_topology_free(&topo);
@@ -225,6 +240,108 @@ static void test_preserve(void)
   tm_free(&m);
 }
 
+/* The same on other systems: DEND with the mean-value Laplacian (a non-symmetric system, LU:
+ * z = K^-1 grad V is then the system's response, not the least-energy displacement, and the
+ * volume still holds) and ARAP with the iterative solvers (GMRES hard, LSQR soft). */
+static void test_other_systems(void)
+{
+  TmMesh m = make_bar(1);
+  const int nv = m.num_verts;
+  const double center[3] = {3.9, 0.25, 0.25}, axis[3] = {0.0, 1.0, 0.0};
+  double *targets = bt_targets_rotated(&m, center, axis, PI / 2, NULL);
+  double *out = bt_doubles(3 * (size_t)nv);
+  for (int q = 0; q < 3; q++) {
+    ElParams p;
+    el_params_default(&p);
+    p.preserve_volume = 1;
+    if (q == 0) {
+      p.detail = EL_DETAIL_DEND;
+      p.laplacian = EL_LAPLACIAN_MEAN_VALUE;
+    }
+    else {
+      p.detail = EL_DETAIL_ARAP;
+      p.solver = EL_SOLVER_ITERATIVE;
+      p.tolerance = 1e-10;
+      p.max_iterations = 5000;
+      p.constraint = q == 1 ? EL_CONSTRAINT_HARD : EL_CONSTRAINT_SOFT;
+    }
+    const char *name = q == 0 ? "DEND mean value (LU)" : (q == 1 ? "ARAP GMRES" : "ARAP LSQR");
+    ElBind *b = bt_bind(&m, &p, name);
+    ElBindInfo bi;
+    TM_CHECK(el_bind_info(b, &bi) == EL_OK && (q != 0 || !bi.symmetric) &&
+                 (q == 0 || !bi.factorized),
+             "%s: not the system meant",
+             name);
+    ElDeformInfo info;
+    bt_deform(b, targets, out, &info, name);
+    double rig;
+    const double v = volume_ratio(&m, out, &rig);
+    printf("%s: volume %.9f before the correction, %.12f after\n", name, info.volume_before, v);
+    TM_CHECK(info.volume_restored && fabs(v - 1.0) <= 1e-9 &&
+                 fabs(info.volume_before - 1.0) > 1e-4,
+             "%s: volume %.12f (restored %d, before %.9f)",
+             name,
+             v,
+             info.volume_restored,
+             info.volume_before);
+    el_bind_free(b);
+  }
+  free(targets);
+  free(out);
+  tm_free(&m);
+}
+
+/* Frames: ARAP run to a tolerance of 1e-5 of the diagonal, then targets changed by 1e-9 of
+ * it: the warm start stops after its first solve (it measures from the iteration's own result,
+ * not the corrected one, which is further away than the tolerance), and both results keep the
+ * volume; the same targets again take no solve. */
+static void test_frames(void)
+{
+  TmMesh m = make_bar(1);
+  const int nv = m.num_verts;
+  const double diag = bt_bbox_diag(&m);
+  const double center[3] = {3.9, 0.25, 0.25}, axis[3] = {0.0, 1.0, 0.0};
+  const double nudge[3] = {1e-9 * diag, 0.0, 0.0};
+  double *targets = bt_targets_rotated(&m, center, axis, PI / 2, NULL);
+  double *moved = bt_targets_rotated(&m, center, axis, PI / 2, nudge);
+  double *out = bt_doubles(3 * (size_t)nv), *out2 = bt_doubles(3 * (size_t)nv);
+  ElParams p;
+  el_params_default(&p);
+  p.detail = EL_DETAIL_ARAP;
+  p.preserve_volume = 1;
+  p.detail_iterations = 1000;
+  p.detail_tolerance = 1e-5;
+  ElBind *b = bt_bind(&m, &p, "frames");
+  ElDeformInfo info;
+  bt_deform(b, targets, out, &info, "frame 1");
+  const int first = info.detail_iterations;
+  double rig;
+  const double v1 = volume_ratio(&m, out, &rig);
+  bt_deform(b, moved, out2, &info, "frame 2");
+  const double v2 = volume_ratio(&m, out2, &rig);
+  printf(
+      "frames: %d solves, then %d for targets moved by 1e-9 of the diagonal; volume %.12f, "
+      "%.12f; the two results %.3e of the diagonal apart\n",
+      first,
+      info.detail_iterations,
+      v1,
+      v2,
+      bt_max_diff(out, out2, nv) / diag);
+  TM_CHECK(first > 1 && first < 1000, "frame 1 did not stop on its tolerance (%d solves)", first);
+  TM_CHECK(info.detail_iterations == 1, "frame 2 took %d solves", info.detail_iterations);
+  TM_CHECK(fabs(v1 - 1.0) <= 1e-9 && fabs(v2 - 1.0) <= 1e-9, "volumes %.12f, %.12f", v1, v2);
+  bt_deform(b, moved, out, &info, "frame 3");
+  TM_CHECK(info.detail_iterations == 0 && memcmp(out, out2, sizeof(double) * 3 * (size_t)nv) == 0,
+           "the same targets took %d solves or gave other positions",
+           info.detail_iterations);
+  el_bind_free(b);
+  free(targets);
+  free(moved);
+  free(out);
+  free(out2);
+  tm_free(&m);
+}
+
 static void test_rigid_and_rest(void)
 {
   TmMesh m = make_bar(1);
@@ -309,6 +426,8 @@ int main(void)
   test_cubic();
   test_gradient();
   test_preserve();
+  test_other_systems();
+  test_frames();
   test_rigid_and_rest();
   test_errors();
   printf("test_volume: all checks passed\n");

@@ -199,10 +199,10 @@ typedef struct ElParams {
   double rotation_smoothing;
   /* Detail modes: the start without a warm start, default EL_DETAIL_START_IDENTITY. */
   ElDetailStart detail_start;
-  /* Detail modes: 1 moves each result by the least-energy displacement that restores the
-   * volume the rest mesh encloses (exactly, up to rounding; see ElDeformInfo.volume_restored),
-   * default 0. The mesh must be closed (el_bind: EL_ERR_INVALID_ARGUMENT otherwise); 1 with
-   * detail NONE is EL_ERR_INVALID_ARGUMENT. */
+  /* Detail modes: 1 moves each result by t K^-1 grad V (the least-energy displacement that
+   * changes the volume, for a symmetric system K) to enclose the rest mesh's volume, up to
+   * rounding (see ElDeformInfo.volume_restored), default 0. The mesh must be closed (el_bind:
+   * EL_ERR_INVALID_ARGUMENT otherwise); 1 with detail NONE is EL_ERR_INVALID_ARGUMENT. */
   int preserve_volume;
   ElProgressFn progress; /* bind progress and cancel, default NULL (none); a deform
                             never calls it */
@@ -289,9 +289,10 @@ typedef struct ElBindInfo {
   int ordering_chosen;
   int single_precision; /* the direct solves read a single-precision copy of the factor (ARAP,
                            and SR-ARAP at smoothing 0: there they only precondition the
-                           iteration, whose gradient stays in double); 0: they read it in
-                           double (every other mode, and a factor with values outside
-                           float's range) */
+                           iteration, whose gradient stays in double, and give preserve
+                           volume's direction, whose root keeps the volume exact); 0: they
+                           read it in double (every other mode, and a factor with values
+                           outside float's range) */
 } ElBindInfo;
 
 /* Fill-reducing orderings (ElBindInfo). The analysis tries AMD on systems of at most 300k
@@ -329,8 +330,10 @@ typedef struct ElDeformInfo {
   int built_factor;  /* this call built and factored the system (first general-path
                         deform of an imported handle); it allocated */
   /* preserve_volume: the iteration's result's enclosed volume over the rest mesh's, and
-   * whether the result was moved to enclose the rest volume (0: the correction's equation had
-   * no root near the result, which is then the iteration's, unchanged); 0 and 0 otherwise */
+   * whether the result encloses the rest volume (moved there, or already there; 0: the
+   * correction's cubic has no root that it reaches monotonically, and the result is the
+   * iteration's, unchanged); 0 and 0 otherwise. With the iterative solvers, iterations,
+   * residual and converged then describe the correction's solve. */
   double volume_before;
   int volume_restored;
 } ElDeformInfo;

@@ -52,7 +52,6 @@
 
 #include <float.h>
 #include <math.h>
-#include <stdatomic.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -371,12 +370,19 @@ static double local_step(ElBind *b, const double *x, double *out_rot, double *r_
   return local_fit(b, x, local_positions(b, x), out_rot, r_slack);
 }
 
+/* Where each unknown's entries are in the local step's arrays (ds->corr, the rotations): its
+ * slot where arap_order.c made slots, else its vertex. */
+static const int *unknown_index(const ElBind *b)
+{
+  return b->detail.arap.order != NULL ? b->detail.arap.unknown_slot : b->sys.unknown_verts;
+}
+
 /* rhs = rhs_con + corr on the unknowns, corr from ds->rot (by vertex, or by slot). */
 static void build_rhs(ElBind *b)
 {
   ElDetailState *ds = &b->detail;
   const size_t n = (size_t)b->sys.n, nvs = (size_t)ds->num_verts;
-  const int *at = ds->arap.unknown_slot ? ds->arap.unknown_slot : b->sys.unknown_verts;
+  const int *at = unknown_index(b);
   el_arap_correction(
       ds, &b->threads, b->rest, ds->mode == EL_DETAIL_DEND ? ds->dend.strength : 1.0);
   for (size_t k = 0; k < 3; k++) {
@@ -450,7 +456,7 @@ static void gradient_range(void *ctx, long lo, long hi)
   const SuiteSparse_long *Mp = M->p, *Mi = M->i;
   const double *Mx = M->x;
   const size_t n = (size_t)b->sys.n, nvs = (size_t)b->detail.num_verts;
-  const int *at = b->detail.arap.unknown_slot ? b->detail.arap.unknown_slot : b->sys.unknown_verts;
+  const int *at = unknown_index(b);
   const double *x = cx->x, *rc = b->rhs_con, *corr = b->detail.corr;
   double *g = cx->g;
   for (long j = lo; j < hi; j++) {
@@ -490,9 +496,7 @@ static ElStatus solve_direction(ElBind *b, ElIterativeResult *res, ElError *err)
 typedef struct TrialRange {
   ElBind *b;
   double *X;
-  /* the longest squared move, as the bits of a non-negative double: ordered as integers,
-   * a NaN above every number */
-  _Atomic uint64_t longest;
+  uint64_t longest; /* the longest squared move's bits (el_max_bits) */
 } TrialRange;
 
 /* The trial iterate cand = cur - sol, its positions (local_positions') and its longest
@@ -503,7 +507,7 @@ static void trial_range(void *ctx, long lo, long hi)
   const ElBind *b = cx->b;
   const ElDetailState *ds = &b->detail;
   const size_t n = (size_t)b->sys.n;
-  const int *at = ds->arap.order != NULL ? ds->arap.unknown_slot : b->sys.unknown_verts;
+  const int *at = unknown_index(b);
   const double *rest = ds->arap.order != NULL ? ds->arap.rest_l : b->rest;
   const double *cur = ds->cur, *sol = b->sol;
   double *cand = ds->cand, *X = cx->X;
@@ -522,9 +526,7 @@ static void trial_range(void *ctx, long lo, long hi)
   }
   uint64_t bits;
   memcpy(&bits, &longest, sizeof(bits));
-  uint64_t seen = atomic_load(&cx->longest);
-  while (bits > seen && !atomic_compare_exchange_weak(&cx->longest, &seen, bits)) {
-  }
+  el_max_bits(&cx->longest, bits);
 }
 
 /* The trial iterate ds->cand = ds->cur - b->sol, its rotations into ds->rot_cand; returns its
@@ -534,23 +536,32 @@ static double trial_step(ElBind *b, double *r_slack, double *r_step)
   ElDetailState *ds = &b->detail;
   TrialRange cx = {b, ds->arap.order != NULL ? ds->arap.X_l : b->out, 0};
   el_parallel_range(&b->threads, (long)b->sys.n, trial_range, &cx);
-  const uint64_t bits = atomic_load(&cx.longest);
   double longest;
-  memcpy(&longest, &bits, sizeof(longest));
+  memcpy(&longest, &cx.longest, sizeof(longest));
   *r_step = sqrt(longest);
   return local_fit(b, ds->cand, cx.X, ds->rot_cand, r_slack);
 }
 
 /* Preserve Volume (volume.c): ds->cur += t z, z = K^-1 grad V(X) on the unknowns (X the
- * positions of ds->cur), t the root of V(X + t z) = V(rest) that Newton's method reaches from
- * 0; without one ds->cur stays. Sets ds->volume_before and ds->volume_restored. */
+ * positions of ds->cur), t the root of V(X + t z) = V(rest) that el_volume_root reaches from
+ * 0; without one ds->cur stays. A result that already encloses the rest volume (to rounding:
+ * the rest shape, a rigid motion) is kept without a solve. Sets ds->volume_before,
+ * ds->volume_restored and the volume's t_last (z stays in its grad, by vertex). */
 static ElStatus restore_volume(ElBind *b, ElIterativeResult *res, ElError *err)
 {
   ElDetailState *ds = &b->detail;
   ElVolume *vol = &ds->volume;
   const size_t n = (size_t)b->sys.n;
   const int *uv = b->sys.unknown_verts;
+  double d[4], t = 0.0;
+  vol->t_last = 0.0;
   el_scatter_solution(b, ds->cur, b->out);
+  el_volume_polynomial(vol->tris, NULL, NULL, vol->num_tris, vol->center, b->out, NULL, d);
+  ds->volume_before = d[0] / vol->rest_volume;
+  ds->volume_restored = el_volume_root(d, vol->rest_volume, &t);
+  if (ds->volume_restored) {
+    return EL_OK;
+  }
   el_volume_gradient(vol, b->out, vol->grad, ds->num_verts);
   for (size_t k = 0; k < 3; k++) {
     for (size_t i = 0; i < n; i++) {
@@ -568,16 +579,34 @@ static ElStatus restore_volume(ElBind *b, ElIterativeResult *res, ElError *err)
       vol->grad[3 * (size_t)uv[i] + k] = b->sol[k * n + i];
     }
   }
-  double d[4], t = 0.0;
   el_volume_polynomial(vol->tris, NULL, NULL, vol->num_tris, vol->center, b->out, vol->grad, d);
-  ds->volume_before = d[0] / vol->rest_volume;
   ds->volume_restored = el_volume_root(d, vol->rest_volume, &t);
   if (ds->volume_restored) {
     for (size_t i = 0; i < 3 * n; i++) {
       ds->cur[i] += t * b->sol[i];
     }
+    vol->t_last = t;
   }
   return EL_OK;
+}
+
+/* Takes the last deform's volume correction back out of ds->cur, so that a warm start goes on
+ * from the iteration's own result (its rotations were fitted there, and the stop test of the
+ * first solve measures from there). */
+static void undo_volume_correction(ElBind *b)
+{
+  ElVolume *vol = &b->detail.volume;
+  const size_t n = (size_t)b->sys.n;
+  const int *uv = b->sys.unknown_verts;
+  if (vol->tris == NULL || vol->t_last == 0.0) {
+    return;
+  }
+  for (size_t k = 0; k < 3; k++) {
+    for (size_t i = 0; i < n; i++) {
+      b->detail.cur[k * n + i] -= vol->t_last * vol->grad[3 * (size_t)uv[i] + k];
+    }
+  }
+  vol->t_last = 0.0;
 }
 
 static ElStatus nonfinite_error(ElError *err)
@@ -756,16 +785,22 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
   if (zero_rhs) {
     memset(b->sol, 0, sizeof(double) * 3 * n);
     memset(ds->cur, 0, sizeof(double) * 3 * n);
-    el_scatter_solution(b, b->sol, X);
     for (size_t v = 0; v < nvs; v++) {
       memcpy(ds->rot + 9 * v, I3, sizeof(I3));
     }
+    /* the rest shape encloses the rest volume (kept without a solve); a part whose every
+     * vertex is constrained can still have moved */
+    if (ds->volume.tris != NULL) {
+      const ElStatus st = restore_volume(b, res, err);
+      if (st != EL_OK) {
+        return st;
+      }
+    }
+    el_scatter_solution(b, ds->cur, X);
     memcpy(ds->warm, X, sizeof(double) * 3 * nvs);
     memcpy(ds->last_rhs, b->rhs_con, sizeof(double) * 3 * n);
+    memcpy(b->sol, ds->cur, sizeof(double) * 3 * n);
     ds->have_warm = 1;
-    /* the rest shape encloses the rest volume */
-    ds->volume_before = ds->volume.tris != NULL ? 1.0 : 0.0;
-    ds->volume_restored = ds->volume.tris != NULL;
     return EL_OK;
   }
 
@@ -780,6 +815,9 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
    * linear energy's solution, or the identity */
   ElStatus st = EL_OK;
   const int warm = ds->have_warm;
+  if (warm) {
+    undo_volume_correction(b);
+  }
   if (ds->arap.order != NULL) {
     /* the constrained vertices' targets (b->out holds them) by slot */
     el_arap_gather_all(&ds->arap, &b->threads, b->out, ds->num_verts);

@@ -173,7 +173,8 @@ typedef struct ElVolume {
   int *tris;
   double center[3];
   double rest_volume;
-  double *grad; /* 3 * num_verts: the volume's gradient, then the correction, by vertex */
+  double *grad;  /* 3 * num_verts: the volume's gradient, then the correction z, by vertex */
+  double t_last; /* the last deform's result was moved by t_last z (0: not moved) */
   size_t bytes;
 } ElVolume;
 /* EL_ERR_INVALID_ARGUMENT for a mesh that is not closed or encloses no volume;
@@ -183,7 +184,9 @@ void el_volume_free(ElVolume *vol);
 /* g = dV/dX at X (interleaved, 3 per vertex; 0 at vertices of no triangle). */
 void el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num_verts);
 /* The root t of d0 + d1 t + d2 t^2 + d3 t^3 = target reached by Newton's method from 0, to
- * the cubic's rounding; 0 if it is not reached (or not finite). */
+ * the cubic's rounding, along which the cubic is monotone (its derivative keeps one sign on
+ * [0, t], so t is the nearest root on its side); 0 if there is no such root (or it is not
+ * finite). With d1 = d2 = d3 = 0: 1 (t = 0) if d0 is the target to rounding. */
 int el_volume_root(const double d[4], double target, double *r_t);
 
 /* ---- geometry helpers (geometry.c) -------------------------------------------------- */

@@ -16,6 +16,8 @@
 
 #include "internal.h"
 
+#include <stdint.h>
+
 #include <limits.h>
 #include <suitesparse/umfpack.h>
 
@@ -69,6 +71,16 @@ void el_parallel_range_weighted(const ElThreads *t, long n, long weight, ElRange
 static inline void el_flag_set(int *flag)
 {
   __atomic_store_n(flag, 1, __ATOMIC_RELAXED);
+}
+/* Raises *bits to at least `bits` from any thread (a max reduction with a schedule-free
+ * result): for the bit patterns of non-negative doubles, whose integer order is theirs, a
+ * NaN above every number. */
+static inline void el_max_bits(uint64_t *bits_max, uint64_t bits)
+{
+  uint64_t seen = __atomic_load_n(bits_max, __ATOMIC_RELAXED);
+  while (bits > seen && !__atomic_compare_exchange_n(
+                            bits_max, &seen, bits, 1, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
+  }
 }
 
 void el_threads_init(ElThreads *t);

@@ -7,23 +7,25 @@
  * faces are, so a few reversed faces do not change the volume), o the mesh's mean corner: for
  * a closed mesh (every edge of a used triangle in exactly two used triangles) the same volume
  * about any point, but about a point far from the mesh the determinants are large and cancel
- * (a mesh 1e6 away from the origin lost every digit), so about one inside it.
+ * (a mesh 1e6 away from the origin lost every digit), so about one inside it (el_measure: each
+ * mesh's own; Preserve Volume: the rest mesh's, near which the results stay).
  *
  * Preserve Volume. After a detail mode's iteration the result X is moved to X + t z, where
- *     z = K^-1 grad V(X)    (the unknowns' part; K the bound system matrix),
- * the displacement of least energy d^T K d / 2 among those that change the volume by the same
- * first-order amount, the constrained vertices held (the minimizer of d^T K d / 2 subject to
- * grad V . d = c is a multiple of K^-1 grad V), and t is the root of V(X + t z) = V(rest)
- * nearest 0. The determinant is linear in each corner, so V(X + t z) is the cubic
+ *     z = K^-1 grad V(X)    (the unknowns' part; K the bound system matrix):
+ * for a symmetric positive definite K the displacement of least energy d^T K d / 2 among those
+ * that change the volume by the same first-order amount (the minimizer of d^T K d / 2 subject
+ * to grad V . d = c is a multiple of K^-1 grad V); with hard constraints the constrained
+ * vertices are held, with soft ones they are unknowns too and move a little. t is the root of
+ * V(X + t z) = V(rest) that Newton's method reaches from 0 along a monotone stretch of the
+ * cubic. The determinant is linear in each corner, so V(X + t z) is the cubic
  * d0 + d1 t + d2 t^2 + d3 t^3 (el_volume_polynomial), and d1 = grad V . z = g^T K^-1 g > 0
- * (K positive definite): Newton's method from t = 0 (el_volume_root) converges to that root
- * unless the volume is far from its rest value. The correction is smooth and spread over the
- * free region, where the iteration's own change of volume is (ARAP's and DEND's surface
- * energies do not see the volume: a bent tube flattens its cross-sections). Measured after 10
- * iterations of a 90 degree turn (docs/method.md): ARAP's rigidity error changed by -1 % on
- * the thesis bar (volume 1.035 before), +0.7 % on the armadillo (1.006), +1 % on the elephant
- * (0.986); on the bunny, whose turned ears fold through its back (a signed volume of 0.63),
- * restoring the volume inflates the body and the error grows by a third.
+ * for such K (el_volume_root); detail.c applies it, and takes it back out of a warm start. The
+ * correction is smooth and spread over the free region, where the iteration's own change of volume
+ * is (ARAP's and DEND's surface energies do not see the volume: a bent tube flattens its
+ * cross-sections). Measured after 10 iterations of a 90 degree turn (docs/method.md): ARAP's
+ * rigidity error changed by -1 % on the thesis bar (volume 1.035 before), +0.7 % on the armadillo
+ * (1.006), +1 % on the elephant (0.986); on the bunny, whose turned ears fold through its back (a
+ * signed volume of 0.63), restoring the volume inflates the body and the error grows by a third.
  */
 #include "solver.h"
 
@@ -204,6 +206,32 @@ void el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num
   }
 }
 
+/* The cubic's derivative at t. */
+static double slope(const double d[4], double t)
+{
+  return d[1] + t * (2.0 * d[2] + 3.0 * t * d[3]);
+}
+
+/* Whether the derivative keeps the sign it has at 0 all over [0, t] (a quadratic: checked at
+ * t and at its extremum, where that lies inside). */
+static int monotone(const double d[4], double t)
+{
+  const double s0 = slope(d, 0.0);
+  if (t == 0.0) {
+    return 1;
+  }
+  if (!(s0 * slope(d, t) > 0.0)) {
+    return 0;
+  }
+  if (d[3] != 0.0) {
+    const double e = -d[2] / (3.0 * d[3]);
+    if ((t > 0.0 && e > 0.0 && e < t) || (t < 0.0 && e < 0.0 && e > t)) {
+      return s0 * slope(d, e) > 0.0;
+    }
+  }
+  return 1;
+}
+
 int el_volume_root(const double d[4], double target, double *r_t)
 {
   /* the cubic's rounding: each coefficient is a sum of determinants of its own size */
@@ -212,10 +240,13 @@ int el_volume_root(const double d[4], double target, double *r_t)
   for (int step = 0; step < EL_VOLUME_NEWTON_STEPS; step++) {
     const double f = d[0] - target + t * (d[1] + t * (d[2] + t * d[3]));
     if (fabs(f) <= slack) {
+      if (!monotone(d, t)) {
+        return 0;
+      }
       *r_t = t;
       return 1;
     }
-    const double fp = d[1] + t * (2.0 * d[2] + 3.0 * t * d[3]);
+    const double fp = slope(d, t);
     if (!(fabs(fp) > 0.0) || !isfinite(fp)) {
       return 0;
     }
