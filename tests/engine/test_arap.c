@@ -62,10 +62,7 @@ static void axis_angle(const double axis_in[3], double angle, double R[9])
 
 static TmMesh make_bar(void)
 {
-  TmMesh m = tm_box_bar(32, 4, 4, 4.0, 0.5, 0.5);
-  tm_jitter(&m, 0.02, 11u);
-  bt_roles_by_x(&m, 0.2, 3.8);
-  return m;
+  return bt_detail_bar(0.02);
 }
 
 static double rigidity(const TmMesh *m, const double *co)

@@ -33,15 +33,10 @@ static ElDetail g_mode = EL_DETAIL_DEND;
 #define MODE_NAME \
   (g_mode == EL_DETAIL_DEND ? "DEND" : (g_mode == EL_DETAIL_ARAP ? "ARAP" : "SR-ARAP"))
 
-/* Box bar along x, 4 x 0.5 x 0.5, fixed at x <= 0.2, handle at x >= 3.8. */
-static TmMesh make_bar(int jitter)
+/* The jittered box bar along x, 4 x 0.5 x 0.5, fixed at x <= 0.2, handle at x >= 3.8. */
+static TmMesh make_bar(void)
 {
-  TmMesh m = tm_box_bar(32, 4, 4, 4.0, 0.5, 0.5);
-  if (jitter) {
-    tm_jitter(&m, 0.02, 11u);
-  }
-  bt_roles_by_x(&m, 0.2, 3.8);
-  return m;
+  return bt_detail_bar(0.02);
 }
 
 static void bar_targets(const TmMesh *m, double angle, double *targets)
@@ -60,7 +55,7 @@ static void bar_twist_targets(const TmMesh *m, double angle, double *targets)
 
 static void test_rest(void)
 {
-  TmMesh m = make_bar(1);
+  TmMesh m = make_bar();
   const double diag = bt_bbox_diag(&m);
   const size_t n3 = 3 * (size_t)m.num_verts;
   double *out = bt_doubles(n3), *targets = bt_doubles(n3);
@@ -126,7 +121,7 @@ static void test_hard_exact_and_converges(void)
 {
   for (int e = 0; e < 4; e++) {
     const int plane = e == EL_ENERGY_TOTAL_CURVATURE;
-    TmMesh m = plane ? make_bumped_plane() : make_bar(1);
+    TmMesh m = plane ? make_bumped_plane() : make_bar();
     const size_t n3 = 3 * (size_t)m.num_verts;
     double *out = bt_doubles(n3), *targets = bt_doubles(n3), *again = bt_doubles(n3);
     if (plane) {
@@ -199,7 +194,7 @@ static double rigidity(const TmMesh *m, const double *co)
 static void test_detail_preservation(void)
 {
   for (int twist = 0; twist < 2; twist++) {
-    TmMesh m = make_bar(1);
+    TmMesh m = make_bar();
     const size_t n3 = 3 * (size_t)m.num_verts;
     double *targets = bt_doubles(n3), *lin = bt_doubles(n3), *dend = bt_doubles(n3);
     if (twist) {
@@ -258,7 +253,7 @@ static void test_detail_preservation(void)
 
 static void test_rigid_rotation(void)
 {
-  TmMesh m = make_bar(1);
+  TmMesh m = make_bar();
   for (int v = 0; v < m.num_verts; v++) {
     if (m.roles[v] != EL_ROLE_FREE) {
       m.roles[v] = EL_ROLE_HANDLE; /* both ends move */
@@ -308,7 +303,7 @@ static void test_rigid_rotation(void)
 
 static void test_iterative_and_soft(void)
 {
-  TmMesh m = make_bar(1);
+  TmMesh m = make_bar();
   const size_t n3 = 3 * (size_t)m.num_verts;
   const double diag = bt_bbox_diag(&m);
   double *targets = bt_doubles(n3), *dir = bt_doubles(n3), *itr = bt_doubles(n3);
@@ -358,7 +353,7 @@ static void test_iterative_and_soft(void)
  * triangle's normal would otherwise point inwards. Reversing every triangle as well. */
 static void test_face_order(void)
 {
-  TmMesh m = make_bar(1);
+  TmMesh m = make_bar();
   const size_t n3 = 3 * (size_t)m.num_verts;
   double *targets = bt_doubles(n3), *ref = bt_doubles(n3), *out = bt_doubles(n3);
   bar_targets(&m, M_PI / 2.0, targets);

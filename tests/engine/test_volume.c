@@ -38,15 +38,19 @@
 
 #define PI 3.14159265358979323846
 
-/* Box bar along x, 4 x 0.5 x 0.5, fixed at x <= 0.2, handle at x >= 3.8. */
+/* The box bar along x, 4 x 0.5 x 0.5, fixed at x <= 0.2, handle at x >= 3.8, jittered (1) or
+ * not (0). */
 static TmMesh make_bar(int jitter)
 {
-  TmMesh m = tm_box_bar(32, 4, 4, 4.0, 0.5, 0.5);
-  if (jitter) {
-    tm_jitter(&m, 0.01, 11u);
-  }
-  bt_roles_by_x(&m, 0.2, 3.8);
-  return m;
+  return bt_detail_bar(jitter ? 0.01 : 0.0);
+}
+
+/* The bar's targets: the handle turned 90 degrees about y through its end's centre, then
+ * moved by shift (may be NULL). */
+static double *turned(const TmMesh *m, const double shift[3])
+{
+  const double center[3] = {3.9, 0.25, 0.25}, axis[3] = {0.0, 1.0, 0.0};
+  return bt_targets_rotated(m, center, axis, PI / 2, shift);
 }
 
 static double volume_of(const TmMesh *m, const double *co)
@@ -174,8 +178,7 @@ static void test_preserve(void)
 {
   TmMesh m = make_bar(1);
   const int nv = m.num_verts;
-  const double center[3] = {3.9, 0.25, 0.25}, axis[3] = {0.0, 1.0, 0.0};
-  double *targets = bt_targets_rotated(&m, center, axis, PI / 2, NULL);
+  double *targets = turned(&m, NULL);
   double *out = bt_doubles(3 * (size_t)nv), *out_off = bt_doubles(3 * (size_t)nv);
   double *again = bt_doubles(3 * (size_t)nv);
   for (int mode = EL_DETAIL_DEND; mode < EL_DETAIL_COUNT; mode++) {
@@ -247,8 +250,7 @@ static void test_other_systems(void)
 {
   TmMesh m = make_bar(1);
   const int nv = m.num_verts;
-  const double center[3] = {3.9, 0.25, 0.25}, axis[3] = {0.0, 1.0, 0.0};
-  double *targets = bt_targets_rotated(&m, center, axis, PI / 2, NULL);
+  double *targets = turned(&m, NULL);
   double *out = bt_doubles(3 * (size_t)nv);
   for (int q = 0; q < 3; q++) {
     ElParams p;
@@ -300,10 +302,8 @@ static void test_frames(void)
   TmMesh m = make_bar(1);
   const int nv = m.num_verts;
   const double diag = bt_bbox_diag(&m);
-  const double center[3] = {3.9, 0.25, 0.25}, axis[3] = {0.0, 1.0, 0.0};
   const double nudge[3] = {1e-9 * diag, 0.0, 0.0};
-  double *targets = bt_targets_rotated(&m, center, axis, PI / 2, NULL);
-  double *moved = bt_targets_rotated(&m, center, axis, PI / 2, nudge);
+  double *targets = turned(&m, NULL), *moved = turned(&m, nudge);
   double *out = bt_doubles(3 * (size_t)nv), *out2 = bt_doubles(3 * (size_t)nv);
   ElParams p;
   el_params_default(&p);

@@ -184,6 +184,18 @@ static inline void bt_solve_once(const TmMesh *m,
   el_bind_free(b);
 }
 
+/* The detail tests' bar: a box bar along x, 4 x 0.5 x 0.5 (32 x 4 x 4 cells), jittered by
+ * `jitter` (0: none; tm_jitter's stream 11), fixed at x <= 0.2, handle at x >= 3.8. */
+static inline TmMesh bt_detail_bar(double jitter)
+{
+  TmMesh m = tm_box_bar(32, 4, 4, 4.0, 0.5, 0.5);
+  if (jitter > 0.0) {
+    tm_jitter(&m, jitter, 11u);
+  }
+  bt_roles_by_x(&m, 0.2, 3.8);
+  return m;
+}
+
 /* co[i] *= s for the 3 * num_verts coordinates */
 static inline void bt_scale_coords(double *co, int num_verts, double s)
 {
