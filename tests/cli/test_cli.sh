@@ -332,6 +332,20 @@ d=$(mc diff arapl.obj arap.obj); above "$d" 1e-9 && ok || bad "the linear start 
 run_expect 0 "" "$E" measure bar.obj arapl.obj
 below "$(measured 'rigidity error')" "$rl" && ok || bad "ARAP (linear start) rigidity error above linear"
 run_expect 2 "--detail-start" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail arap --detail-start sideways
+# Preserve Volume: the constraints hold and the written bar encloses the rest volume (to the
+# file's 9 digits), where ARAP without it changes the volume; with detail none, and on an
+# open mesh, it is an error.
+run_expect 0 "restored" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail arap --preserve-volume --rotate 90 --axis x --out arapv.obj
+check_hard bar.obj fixed.txt handle.txt arapv.obj x 90 "ARAP, preserve volume"
+run_expect 0 "" "$E" measure bar.obj arapv.obj
+v=$(measured 'volume ratio')
+awk -v v="$v" 'BEGIN{d = v - 1; if (d < 0) d = -d; exit !(d < 1e-7)}' && ok || bad "preserve volume: volume ratio $v"
+run_expect 0 "" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --detail arap --rotate 90 --axis x --quiet --out arap90.obj
+run_expect 0 "" "$E" measure bar.obj arap90.obj
+v=$(measured 'volume ratio')
+awk -v v="$v" 'BEGIN{d = v - 1; if (d < 0) d = -d; exit !(d > 1e-3)}' && ok || bad "ARAP alone: volume ratio $v, too close to 1 to test"
+run_expect 1 "closed mesh" "$E" deform --in plane.obj --fixed pf.txt --handle ph.txt --detail arap --preserve-volume --rotate 30 --out x.obj
+run_expect 1 "detail mode" "$E" deform --in bar.obj --fixed fixed.txt --handle handle.txt --preserve-volume --out x.obj
 # An open mesh has no volume; two different meshes are a usage error; files are checked.
 run_expect 0 "" "$E" measure plane.obj p.obj
 grep -q "^volume ratio: none (the mesh is not closed)$" out.txt && ok || bad "open mesh: $(cat out.txt)"
