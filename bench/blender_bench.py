@@ -4,7 +4,7 @@ Run by bench/blender_bench.sh inside the patched Blender (--background --factory
 
     blender --background --factory-startup --python bench/blender_bench.py -- \
         [--sizes 3762,25378,101714,399024,999192] [--frames 12] [--out FILE.md] \
-        [--laplacian-max-verts N] [--detail]
+        [--laplacian-max-verts N] [--detail [--detail-rounds R]]
 
 For each bar (the CLI's `elastica generate bar --verts N`: the same 1 x 1 x 8.9 box surface
 grid, refined, fixed z < 0.15, handle z > 8.65, as in bench/README.md) a fresh scene holds one
@@ -44,7 +44,12 @@ bounding-box diagonal.
 With --detail a further case runs Discrete Elastica in its ARAP mode with exactly 10
 iterations per evaluation (detail_tolerance at its floor, so the stop never comes earlier), on
 the general path, and a second table gives the ratio of its net frame time to the linear
-general path's: issue 7's "10 ARAP iterations take <= 10x one linear evaluation".
+general path's: issue 7's "10 ARAP iterations take <= 10x one linear evaluation". With
+--detail-rounds R (R > 1) the ratio is also measured in R rounds right after each other, each
+binding both cases afresh and timing their general-path frames and their modifier-off frames
+(linear first in even rounds, ARAP first in odd ones, so that a change of the machine's speed
+within a round does not favour one side): the rounds' ratios and their median, which a drift
+over the minutes of the whole run does not move as it moves the single ratio above.
 """
 import math
 import os
@@ -68,7 +73,7 @@ CLI = os.environ.get("ELASTICA_CLI", os.path.join(ROOT, "build", "elastica"))
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     opts = {"sizes": [3762, 25378, 101714, 399024, 999192], "frames": 12, "out": None,
-            "detail": False, "laplacian_max_verts": 1 << 30}
+            "detail": False, "laplacian_max_verts": 1 << 30, "detail_rounds": 1}
     i = 0
     while i < len(argv):
         a = argv[i]
@@ -87,6 +92,11 @@ def parse_args():
         elif a == "--detail":
             opts["detail"] = True
             i += 1
+        elif a == "--detail-rounds":
+            opts["detail_rounds"] = int(argv[i + 1])
+            if opts["detail_rounds"] < 1:
+                raise SystemExit("blender_bench.py: --detail-rounds must be at least 1")
+            i += 2
         else:
             raise SystemExit("blender_bench.py: unknown option %r" % a)
     return opts
@@ -274,6 +284,35 @@ def run_elastica(verts, tris, frames, kind="elastica"):
     return r
 
 
+def general_net(verts, tris, frames, kind):
+    """One round's measure of a Discrete Elastica case: a fresh scene and bind, then the net
+    time of a general-path frame (the median of its frames less the median with the modifier
+    off), in seconds."""
+    ob, md, hook, empty, fixed, handle = build_scene(verts, tris, kind, frames)
+    scene = bpy.context.scene
+    timed_bind(ob, md, kind)
+    frame, _ = time_frames(scene, frames, own=(ob, md))
+    scene.frame_set(frames)
+    path = eval_path(ob, md)
+    if path != "GENERAL":
+        raise SystemExit("%s: the Hook case took the %s path" % (kind, path))
+    base, _ = modifier_off_frames(scene, md, frames, frames)
+    return max(frame - base, 0.0)
+
+
+def detail_rounds(verts, tris, frames, rounds):
+    """ARAP / linear, net, in `rounds` rounds (see the module docstring)."""
+    ratios = []
+    for k in range(rounds):
+        order = ["elastica", "elastica-arap"] if k % 2 == 0 else ["elastica-arap", "elastica"]
+        net = {kind: general_net(verts, tris, frames, kind) for kind in order}
+        ratios.append(ratio(net["elastica-arap"], net["elastica"]))
+        print("blender_bench: %d vertices, round %d: ARAP %.2f ms, linear %.2f ms net, ratio %.2f"
+              % (len(verts), k + 1, 1e3 * net["elastica-arap"], 1e3 * net["elastica"],
+                 ratios[-1]), file=sys.stderr, flush=True)
+    return ratios
+
+
 def run_laplacian(verts, tris, frames):
     ob, md, hook, empty, fixed, handle = build_scene(verts, tris, "laplacian", frames)
     scene = bpy.context.scene
@@ -355,6 +394,8 @@ def main():
                     r["engine_load"] = load_average()
                     print("blender_bench: %d vertices, engine deform %.6f s"
                           % (len(verts), r["engine"]), file=sys.stderr, flush=True)
+            if opts["detail"] and opts["detail_rounds"] > 1:
+                r["rounds"] = detail_rounds(verts, tris, opts["frames"], opts["detail_rounds"])
             r["copy_bytes"] = r["elastica"]["copy_bytes"]
             r["memcpy"] = r["elastica"]["memcpy"]
             rows.append((len(verts), r))
@@ -414,6 +455,12 @@ def format_rows(rows, opts):
             lines.append("| %d | %.4f | %.5f (%.5f) | %.5f (%.5f) | %.2f |" % (
                 n, a["bind"], a["frame"], a["net"], e["frame"], e["net"],
                 ratio(a["net"], e["net"])))
+        for n, r in rows:
+            if "rounds" in r:
+                lines += ["", "%d vertices, ARAP / linear (net) in %d alternating rounds, each "
+                          "binding both afresh: %s; median %.2f." % (
+                              n, len(r["rounds"]), ", ".join("%.2f" % x for x in r["rounds"]),
+                              statistics.median(r["rounds"]))]
     return "\n".join(lines) + "\n"
 
 
