@@ -8,7 +8,8 @@
  *     coefficients are V (1, 3 s, 3 s^2, s^3) (to 1e-12 relative), and el_volume_root finds
  *     the t of a volume of 1.5 from that cubic (to 1e-12);
  *  2. the gradient: el_volume_gradient against central differences of the volume (to 1e-7
- *     relative, every coordinate of a few vertices of a jittered bar);
+ *     relative, every coordinate of a few vertices of a jittered bar), and the volume it
+ *     returns is el_volume_polynomial's d0, bit for bit;
  *  3. Preserve Volume: the jittered bar, handle turned 90 degrees, in DEND, ARAP and SR-ARAP,
  *     hard and soft: the result encloses the rest volume to 1e-9 (el_measure), where without
  *     it the volume is off by more than 1e-4 (measured 5e-4 to 6e-3);
@@ -138,7 +139,10 @@ static void test_gradient(void)
   TM_CHECK(el_volume_setup(&vol, &topo, m.co, &err) == EL_OK, "volume: %s", err.message);
   double *X = bt_doubles(3 * (size_t)m.num_verts), *g = bt_doubles(3 * (size_t)m.num_verts);
   memcpy(X, m.co, sizeof(double) * 3 * (size_t)m.num_verts);
-  el_volume_gradient(&vol, X, g, m.num_verts);
+  const double volume = el_volume_gradient(&vol, X, g, m.num_verts);
+  double d0[4];
+  el_volume_polynomial(vol.tris, NULL, NULL, vol.num_tris, vol.center, X, NULL, d0);
+  TM_CHECK(volume == d0[0], "the gradient's volume %.17g, the cubic's %.17g", volume, d0[0]);
   const double h = 1e-5;
   double worst = 0.0;
   for (int v = 0; v < m.num_verts; v += 97) {

@@ -553,16 +553,16 @@ static ElStatus restore_volume(ElBind *b, ElIterativeResult *res, ElError *err)
   ElVolume *vol = &ds->volume;
   const size_t n = (size_t)b->sys.n;
   const int *uv = b->sys.unknown_verts;
-  double d[4], t = 0.0;
+  double t = 0.0;
   vol->t_last = 0.0;
   el_scatter_solution(b, ds->cur, b->out);
-  el_volume_polynomial(vol->tris, NULL, NULL, vol->num_tris, vol->center, b->out, NULL, d);
+  /* the volume and its gradient in one pass; the cubic along z in the second */
+  double d[4] = {el_volume_gradient(vol, b->out, vol->grad, ds->num_verts), 0.0, 0.0, 0.0};
   ds->volume_before = d[0] / vol->rest_volume;
   ds->volume_restored = el_volume_root(d, vol->rest_volume, &t);
   if (ds->volume_restored) {
     return EL_OK;
   }
-  el_volume_gradient(vol, b->out, vol->grad, ds->num_verts);
   for (size_t k = 0; k < 3; k++) {
     for (size_t i = 0; i < n; i++) {
       b->rhs[k * n + i] = vol->grad[3 * (size_t)uv[i] + k];

@@ -181,8 +181,9 @@ typedef struct ElVolume {
  * EL_ERR_NO_MEMORY. */
 ElStatus el_volume_setup(ElVolume *vol, const ElTopology *topo, const double *rest, ElError *err);
 void el_volume_free(ElVolume *vol);
-/* g = dV/dX at X (interleaved, 3 per vertex; 0 at vertices of no triangle). */
-void el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num_verts);
+/* g = dV/dX at X (interleaved, 3 per vertex; 0 at vertices of no triangle); returns V(X), in
+ * the same pass and with the same bits as el_volume_polynomial's d0. */
+double el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num_verts);
 /* The root t of d0 + d1 t + d2 t^2 + d3 t^3 = target reached by Newton's method from 0, to
  * the cubic's rounding, along which the cubic is monotone (its derivative keeps one sign on
  * [0, t], so t is the nearest root on its side); 0 if there is no such root (or it is not

@@ -183,10 +183,11 @@ ElStatus el_volume_setup(ElVolume *vol, const ElTopology *topo, const double *re
   return EL_OK;
 }
 
-void el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num_verts)
+double el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num_verts)
 {
   memset(g, 0, sizeof(double) * 3 * (size_t)num_verts);
   const double *o = vol->center;
+  double volume = 0.0;
   for (int t = 0; t < vol->num_tris; t++) {
     const int *v = vol->tris + 3 * (size_t)t;
     double p[3][3];
@@ -195,6 +196,7 @@ void el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num
         p[k][a] = X[3 * (size_t)v[k] + a] - o[a];
       }
     }
+    volume += det3(p[0], p[1], p[2]);
     /* d det(p_k, p_k+1, p_k+2) / d p_k = p_k+1 x p_k+2 */
     for (int k = 0; k < 3; k++) {
       const double *q = p[(k + 1) % 3], *r = p[(k + 2) % 3];
@@ -204,6 +206,7 @@ void el_volume_gradient(const ElVolume *vol, const double *X, double *g, int num
       gk[2] += (q[0] * r[1] - q[1] * r[0]) / 6.0;
     }
   }
+  return volume / 6.0;
 }
 
 /* The cubic's derivative at t. */
