@@ -250,6 +250,7 @@ static ElBind *bind_new(const ElParams *params, int num_handles, ElError *err)
   b->params.progress_user = NULL;
   b->num_handles = num_handles;
   el_threads_init(&b->threads);
+  b->threads.contention = &b->contention;
   return b;
 }
 

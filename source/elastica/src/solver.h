@@ -23,6 +23,34 @@
 
 /* ---- threads.c: BLAS / OpenMP thread counts around CHOLMOD calls ------------------------ */
 
+/* A busy machine, seen from the parallel loops (threads.c): when a loop's worker thread
+ * starts late, its core is running something else (another program, or another of the
+ * caller's threads: Blender evaluating another object), and every parallel loop then waits
+ * for a scheduler time slice. After EL_LATE_STRIKES late starts among the last
+ * EL_LATE_WINDOW parallel loops, the loops run on the calling thread for EL_SERIAL_BACKOFF
+ * seconds, then try the threads again. Per handle; read and written only by the thread that
+ * calls the loops (a handle is used by one thread at a time). */
+typedef struct ElContention {
+  double serial_until; /* omp_get_wtime() until which the loops run on one thread */
+  unsigned late_mask;  /* the last EL_LATE_WINDOW parallel loops: bit 0 the newest, set if a
+                          worker started late */
+  long spells;         /* how often the loops went to one thread */
+} ElContention;
+/* A worker this long (seconds) after the caller entered the loop started late: waking a
+ * spinning worker takes microseconds and a sleeping one about 0.1 ms, while a worker whose
+ * core runs another thread waits for a time slice (milliseconds). Measured on the 100k bar's
+ * ARAP deform: idle, 484 of 500 loops started within 10 us and none between 0.3 and 1 ms;
+ * with one busy process on the other core, 181 of 500 started 1-10 ms late. */
+#define EL_LATE_START 1.0e-3
+#define EL_LATE_WINDOW 8
+#define EL_LATE_STRIKES 2
+#define EL_SERIAL_BACKOFF 1.0
+/* Notes one parallel loop that started at `now` and whose latest worker started `late`
+ * seconds after it; 1 if the loops now go to one thread. */
+int el_contention_note(ElContention *c, double late, double now);
+/* 1 while the loops run on one thread at `now`. */
+int el_contention_serial(const ElContention *c, double now);
+
 typedef struct ElThreads {
   void (*blas_set)(int); /* openblas_set_num_threads, or NULL if BLAS is not OpenBLAS */
   int (*blas_get)(void);
@@ -30,6 +58,8 @@ typedef struct ElThreads {
   long parallel_min; /* loops shorter than this run on one thread (EL_PARALLEL_MIN; the
                         tests lower it to run the parallel split on small meshes) */
   long combine_min;  /* the same for the fast path's combination (EL_COMBINE_PARALLEL_MIN) */
+  /* the handle's busy-machine state (ElContention), or NULL: the loops always split */
+  ElContention *contention;
 } ElThreads;
 typedef struct ElThreadsSaved {
   int blas, omp; /* the counts before el_threads_pin (0: not known) */
@@ -591,7 +621,8 @@ struct ElBind {
   cholmod_common cc;
   int cc_started;
   ElThreads threads;
-  ElBasis basis; /* rows == NULL: no fast path */
+  ElContention contention; /* threads.contention points here */
+  ElBasis basis;           /* rows == NULL: no fast path */
   int has_basis;
   /* el_bind_import: the general path is a second handle, bound from this owned copy of the
    * mesh input on first need (deferred = 1 until then) */

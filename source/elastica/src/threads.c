@@ -22,11 +22,28 @@
  * The OpenBLAS controls are looked up once per handle (el_threads_init, at bind): dlsym of
  * a missing symbol sets a dlerror string, which allocates; a deform only calls the
  * pointers it found.
+ *
+ * A busy machine (ElContention, per handle). A parallel loop waits at its end for its
+ * slowest thread. When another program, or another thread of the caller (Blender evaluating
+ * a second object), holds a core, the loop's worker on that core runs only when the
+ * scheduler gives it a time slice, and every loop of an iteration then waits milliseconds
+ * for it: with one busy process beside it on the 2 cores, an ARAP iteration of a 17k-vertex
+ * mesh took 8.7-9.3 ms on two threads against about 3 on one. So each thread of a split loop
+ * measures the time it was not running, from the loop's start to its own end less its CPU
+ * time (CLOCK_THREAD_CPUTIME_ID: a late start and any time slice lost while working), and
+ * the longest counts as late above EL_LATE_START. After EL_LATE_STRIKES late loops among the
+ * last EL_LATE_WINDOW the handle's loops run on the calling thread for EL_SERIAL_BACKOFF
+ * seconds (the workers then go to sleep instead of spinning against the other work), and the
+ * next split loop after that measures again. The split never changes a result, so neither
+ * does this; bench/README.md has the measurements.
  */
 #define _GNU_SOURCE
 #include "solver.h"
 
 #include <dlfcn.h>
+#include <math.h>
+#include <string.h>
+#include <time.h>
 #ifdef _OPENMP
 #  include <omp.h>
 #endif
@@ -40,6 +57,7 @@ void el_threads_init(ElThreads *t)
     t->blas_get = NULL;
   }
   t->loop_threads = 0;
+  t->contention = NULL;
   t->parallel_min = EL_PARALLEL_MIN;
   t->combine_min = EL_COMBINE_PARALLEL_MIN;
 #ifdef _OPENMP
@@ -90,6 +108,34 @@ void el_threads_restore(const ElThreads *t, ElThreadsSaved saved)
 #endif
 }
 
+/* The calling thread's CPU time (seconds). */
+static double thread_cpu_seconds(void)
+{
+  struct timespec ts;
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) {
+    return 0.0;
+  }
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int el_contention_serial(const ElContention *c, double now)
+{
+  return now < c->serial_until;
+}
+
+int el_contention_note(ElContention *c, double late, double now)
+{
+  const unsigned window = (1u << EL_LATE_WINDOW) - 1u;
+  c->late_mask = ((c->late_mask << 1) | (late > EL_LATE_START ? 1u : 0u)) & window;
+  if (__builtin_popcount(c->late_mask) < EL_LATE_STRIKES) {
+    return 0;
+  }
+  c->serial_until = now + EL_SERIAL_BACKOFF;
+  c->late_mask = 0;
+  c->spells++;
+  return 1;
+}
+
 void el_parallel_range(const ElThreads *t, long n, ElRangeFn fn, void *ctx)
 {
   el_parallel_range_weighted(t, n, 1, fn, ctx);
@@ -104,11 +150,31 @@ void el_parallel_range_weighted(const ElThreads *t, long n, long weight, ElRange
   if (t->loop_threads > 0 && t->loop_threads < count) {
     count = t->loop_threads;
   }
-  if (n * weight >= t->parallel_min && count > 1) {
+  ElContention *busy = t->contention;
+  const double start = busy != NULL && n * weight >= t->parallel_min && count > 1 ?
+                           omp_get_wtime() :
+                           0.0;
+  if (n * weight >= t->parallel_min && count > 1 &&
+      (busy == NULL || !el_contention_serial(busy, start))) {
+    uint64_t latest = 0; /* the longest time a thread was not running, as bits (el_max_bits) */
 #  pragma omp parallel num_threads(count)
     {
       const long i = omp_get_thread_num(), team = omp_get_num_threads();
+      const double cpu0 = busy != NULL ? thread_cpu_seconds() : 0.0;
       fn(ctx, n * i / team, n * (i + 1) / team);
+      if (busy != NULL) {
+        /* from the loop's start to this thread's end, the time it did not run: its late
+         * start, and any time slice it lost while working */
+        const double lost = fmax(omp_get_wtime() - start - (thread_cpu_seconds() - cpu0), 0.0);
+        uint64_t bits;
+        memcpy(&bits, &lost, sizeof(bits));
+        el_max_bits(&latest, bits);
+      }
+    }
+    if (busy != NULL) {
+      double late;
+      memcpy(&late, &latest, sizeof(late));
+      el_contention_note(busy, late, start);
     }
     return;
   }
