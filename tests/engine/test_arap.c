@@ -104,7 +104,7 @@ static void test_rigid_motion(void)
              err,
              info.detail_iterations);
       TM_CHECK(err <= 1e-9, "rigid motion not reproduced: %.3e x diag", err);
-      /* ARAP's quasi-Newton iteration (detail.c) gets there in 83-91 solves; the plain
+      /* ARAP's quasi-Newton iteration (quasi_newton.c) gets there in 83-91 solves; the plain
        * alternation stops far short of 1e-9 within these 1500, the Anderson-accelerated one
        * took 104-118 and the quasi-Newton one without its step scale 133 */
       TM_CHECK(info.detail_iterations <= 120,

@@ -1,6 +1,6 @@
 /*
  * test_lbfgs.c - the limited-memory BFGS product of lbfgs.c, which ARAP's quasi-Newton
- * iteration (detail.c) uses with the bind's factor as the initial inverse Hessian.
+ * iteration (quasi_newton.c) uses with the bind's factor as the initial inverse Hessian.
  *
  * Asserted, with a diagonal H_0 and pairs (s, y = A s) of a random symmetric positive
  * definite A (the curvature pairs of the quadratic x^T A x / 2):

@@ -2,7 +2,7 @@
  * arap.c - as-rigid-as-possible deformation (Sorkine and Alexa, "As-rigid-as-possible
  * surface modeling", SGP 2007) and its smoothed-rotation variant SR-ARAP (Levi and Gotsman,
  * "Smooth rotation enhanced as-rigid-as-possible mesh animation", TVCG 2014). The
- * alternation itself is detail.c's.
+ * iteration itself is detail.c's and quasi_newton.c's (alternation.c's for SR-ARAP).
  *
  * Energy, over the positions X' and one rotation R_i per vertex:
  *     E = sum_i sum_{j in N(i)} w_ij |(x'_i - x'_j) - R_i (x_i - x_j)|^2

@@ -1,7 +1,7 @@
 /*
  * dend.c - the thesis's detail-preserving nonlinear deformation, DEND (thesis IV.2.1.1,
  * eqs. (58)-(68)): the rotation of the rest Laplacian coordinates. The iteration itself is
- * detail.c's.
+ * detail.c's and alternation.c's.
  *
  * The thesis minimizes E(d) + lambda_2 / 2 |L X' - delta_hat|^2 (eq. (64), with the hard
  * reduction or the soft penalty of the linear case): the linear energy plus the rest

@@ -10,24 +10,11 @@
  *   ARAP, SR-ARAP:  R_i the best rotation of the 1-ring (arap.c), corr = b(R) - b(I);
  *   DEND:           R_i = Q_i of thesis eqs. (67)-(68) (dend.c), corr = lambda_2 s (b(Q) - b(I)).
  *
- * Acceleration. The plain alternation converges linearly, and slowly for large turns (a
- * rigid motion of a small bar takes over 1,000 iterations to reach 1e-9).
- *   ARAP (and SR-ARAP without smoothing): the local step minimizes the energy for the
- *   positions, so the merit f(x) = min_R E(x, R) / 4 (+ the soft penalty) has the gradient
- *   M x - rhs(R(x)), and the alternation is the step x - M^-1 grad f. The iteration is
- *   L-BFGS on f with the bind's factor as H_0 = gamma M^-1 (lbfgs.c; Liu, Bouaziz and Kavan
- *   2017), so its first step is the plain one; gamma follows the step length that the
- *   merit's parabola along the last step asked for. A step is kept if it satisfies Armijo's
- *   condition up to the merit's rounding, otherwise the history is dropped and the plain
- *   step taken, which never raises the merit: the accepted iterates decrease monotonically
- *   (test_arap asserts it). Measured on the 104k armadillo turned 90 degrees
- *   (docs/method.md): the merit's excess over its minimum after 10, 30 and 60 solves is
- *   0.81, 0.20 and 0.02 times that of the Anderson iteration ARAP used before, with half its
- *   history's memory.
- *   DEND and SR-ARAP: their rotations (DEND's corner fit, SR-ARAP's Jacobi sweep) do not
- *   minimize the merit, so each iteration also forms the Anderson-accelerated candidate from
- *   the last iterates (anderson.c, Peng et al. 2018) and keeps whichever of the plain step
- *   and the candidate has the lower merit; a rejected candidate restarts the acceleration.
+ * The iteration after the first solve: ARAP (and SR-ARAP without smoothing), whose local step
+ * minimizes the merit for the positions, by quasi-Newton steps (quasi_newton.c); DEND and
+ * SR-ARAP by the Anderson-accelerated alternation (alternation.c). Their common pieces, the
+ * local step, the merit's gradient and the trial iterate, are in detail_step.c; Preserve
+ * Volume's correction of the result is in volume_correction.c.
  *
  * Start: the same targets as the previous deform return its result without a solve. A warm
  * start (the previous deform of the same handle, other targets) begins with the previous
@@ -48,11 +35,10 @@
  * or after detail_iterations solves. Targets that leave the constraint right-hand side zero
  * (every target at rest) give X' = X, R = I, the exact fixed point, without a solve.
  */
-#include "solver.h"
+#include "detail.h"
 
 #include <float.h>
 #include <math.h>
-#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -66,16 +52,6 @@ static const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
  * turn): 5, 10, 20 and 40 pairs reach the same merit within 0.5 % after 10, 30 and 60
  * solves; each pair costs 2 x 3 n doubles and two passes over them per iteration. */
 #define EL_DETAIL_QN_DEPTH 5
-/* The merit's rounding error in units of DBL_EPSILON times the sum of the squares it is the
- * difference of (a generous bound for the per-vertex sums and the serial total). */
-#define EL_DETAIL_ROUNDING 64.0
-/* The largest scale gamma of the quasi-Newton iteration's initial inverse Hessian gamma M^-1.
- * The merit is a minimum of quadratics that all have the Hessian M, so its own Hessian is at
- * most M and the plain step (gamma = 1) never too long; along the steps of a large turn it is
- * much smaller (the steps' parabolas asked for 2-3.3 x on the 104k armadillo). */
-#define EL_DETAIL_QN_SCALE_MAX 4.0
-/* Armijo's sufficient-decrease constant of the quasi-Newton step (Nocedal and Wright). */
-#define EL_DETAIL_ARMIJO 1.0e-4
 
 void el_detail_free(ElDetailState *ds, cholmod_common *cc)
 {
@@ -319,109 +295,6 @@ fail:
   return st;
 }
 
-/* The positions of the iterate x (unknowns' displacements) where the local step reads them:
- * for ARAP with slots ds->arap.X_l, otherwise b->out (vertex order). */
-static const double *local_positions(ElBind *b, const double *x)
-{
-  ElDetailState *ds = &b->detail;
-  if (ds->arap.order != NULL) {
-    el_arap_gather_unknowns(&ds->arap, &b->threads, x, b->sys.n);
-    return ds->arap.X_l;
-  }
-  el_scatter_solution(b, x, b->out);
-  return b->out;
-}
-
-/* The merit of the iterate x, whose positions X are local_positions': the local step's
- * energy (ARAP: sum w |e' - R e|^2 / 4, the global step's objective; DEND: the same with Q)
- * plus the soft penalty 1/2 sum p_i |x_i - d_c|^2. The rotations go to out_rot. ARAP,
- * SR-ARAP: *r_slack = the merit's rounding error (el_arap_fit_rotations), DEND: 0. */
-static double local_fit(
-    ElBind *b, const double *x, const double *X, double *out_rot, double *r_slack)
-{
-  ElDetailState *ds = &b->detail;
-  double scale = 0.0;
-  const double e = ds->mode == EL_DETAIL_DEND ?
-                       el_dend_rotations(ds, &b->threads, b->rest, X, out_rot) :
-                       el_arap_fit_rotations(
-                           ds, &b->threads, b->rest, X, ds->rot, out_rot, &scale);
-  if (r_slack != NULL) {
-    *r_slack = 0.25 * EL_DETAIL_ROUNDING * DBL_EPSILON * scale;
-  }
-  double merit = 0.25 * e;
-  if (b->sys.soft) {
-    const size_t n = (size_t)b->sys.n, nc = (size_t)b->part.num_con;
-    for (size_t i = 0; i < n; i++) {
-      if (b->sys.penalty[i] > 0.0) {
-        const size_t c = (size_t)b->part.vert_slot[b->sys.unknown_verts[i]];
-        for (size_t k = 0; k < 3; k++) {
-          const double r = x[k * n + i] - b->dc[k * nc + c];
-          merit += 0.5 * b->sys.penalty[i] * r * r;
-        }
-      }
-    }
-  }
-  return merit;
-}
-
-/* The local step at the iterate x: local_fit at its positions. */
-static double local_step(ElBind *b, const double *x, double *out_rot, double *r_slack)
-{
-  return local_fit(b, x, local_positions(b, x), out_rot, r_slack);
-}
-
-/* Where each unknown's entries are in the local step's arrays (ds->corr, the rotations): its
- * slot where arap_order.c made slots, else its vertex. */
-static const int *unknown_index(const ElBind *b)
-{
-  return b->detail.arap.order != NULL ? b->detail.arap.unknown_slot : b->sys.unknown_verts;
-}
-
-/* rhs = rhs_con + corr on the unknowns, corr from ds->rot (by vertex, or by slot). */
-static void build_rhs(ElBind *b)
-{
-  ElDetailState *ds = &b->detail;
-  const size_t n = (size_t)b->sys.n, nvs = (size_t)ds->num_verts;
-  const int *at = unknown_index(b);
-  el_arap_correction(
-      ds, &b->threads, b->rest, ds->mode == EL_DETAIL_DEND ? ds->dend.strength : 1.0);
-  for (size_t k = 0; k < 3; k++) {
-    const double *corr = ds->corr + k * nvs;
-    const double *rc = b->rhs_con + k * n;
-    double *r = b->rhs + k * n;
-    for (size_t i = 0; i < n; i++) {
-      r[i] = rc[i] + corr[at[i]];
-    }
-  }
-}
-
-/* The larger of longest and s, NaN if either is: a NaN anywhere stays the result. */
-static double longer(double longest, double s)
-{
-  if (longest != longest) {
-    return longest;
-  }
-  return s > longest || s != s ? s : longest;
-}
-
-static double max_step(const ElBind *b, const double *x, const double *y)
-{
-  const size_t n = (size_t)b->sys.n;
-  double step = 0.0;
-  for (size_t i = 0; i < n; i++) {
-    const double dx = x[i] - y[i], dy = x[n + i] - y[n + i], dz = x[2 * n + i] - y[2 * n + i];
-    step = longer(step, sqrt(dx * dx + dy * dy + dz * dz));
-  }
-  return step;
-}
-
-static void swap_ptr(double **a, double **b)
-{
-  double *t = *a;
-  *a = *b;
-  *b = t;
-}
-
 /* The cold start: ds->rot from the linear energy's solution for the same targets
  * (b->linear_start: the same mesh, partition and unknowns, so its solution is already in this
  * system's unknown order; bind.c checks that the sizes agree). */
@@ -434,339 +307,8 @@ static ElStatus linear_start(ElBind *b, ElIterativeResult *res, ElError *err)
   if (st != EL_OK) {
     return st;
   }
-  local_step(b, L->sol, ds->rot_plain, NULL);
-  swap_ptr(&ds->rot, &ds->rot_plain);
-  return EL_OK;
-}
-
-typedef struct GradientRange {
-  const ElBind *b;
-  const double *x;
-  double *g;
-} GradientRange;
-
-/* M is symmetric, so row j of M x is column j's entries against x: a gather, independent
- * per unknown, in parallel with a fixed split. The right-hand side rhs_con + corr is read in
- * the same pass (build_rhs's sum, in its order), not written out. */
-static void gradient_range(void *ctx, long lo, long hi)
-{
-  const GradientRange *cx = ctx;
-  const ElBind *b = cx->b;
-  const cholmod_sparse *M = b->sys.M;
-  const SuiteSparse_long *Mp = M->p, *Mi = M->i;
-  const double *Mx = M->x;
-  const size_t n = (size_t)b->sys.n, nvs = (size_t)b->detail.num_verts;
-  const int *at = unknown_index(b);
-  const double *x = cx->x, *rc = b->rhs_con, *corr = b->detail.corr;
-  double *g = cx->g;
-  for (long j = lo; j < hi; j++) {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0;
-    for (SuiteSparse_long p = Mp[j]; p < Mp[j + 1]; p++) {
-      const size_t i = (size_t)Mi[p];
-      s0 += Mx[p] * x[i];
-      s1 += Mx[p] * x[n + i];
-      s2 += Mx[p] * x[2 * n + i];
-    }
-    const size_t v = (size_t)at[j];
-    g[j] = s0 - (rc[j] + corr[v]);
-    g[n + (size_t)j] = s1 - (rc[n + (size_t)j] + corr[nvs + v]);
-    g[2 * n + (size_t)j] = s2 - (rc[2 * n + (size_t)j] + corr[2 * nvs + v]);
-  }
-}
-
-/* g = M x - (rhs_con + corr(R)): the merit's gradient at x, with the rotations ds->rot
- * fitted at x (their own derivative drops out, since they minimize E for this x). */
-static void merit_gradient(ElBind *b, const double *x, double *g)
-{
-  el_arap_correction(&b->detail, &b->threads, b->rest, 1.0);
-  GradientRange cx = {b, x, g};
-  el_parallel_range(&b->threads, (long)b->sys.n, gradient_range, &cx);
-}
-
-/* b->sol = M^-1 b->rhs for a direction, the iterative solvers starting from zero (a direct
- * solve overwrites b->sol). */
-static ElStatus solve_direction(ElBind *b, ElIterativeResult *res, ElError *err)
-{
-  if (!b->use_direct) {
-    memset(b->sol, 0, sizeof(double) * 3 * (size_t)b->sys.n);
-  }
-  return el_bind_solve(b, b->rhs, b->sol, res, err);
-}
-
-typedef struct TrialRange {
-  ElBind *b;
-  double *X;
-  uint64_t longest; /* the longest squared move's bits (el_max_bits) */
-} TrialRange;
-
-/* The trial iterate cand = cur - sol, its positions (local_positions') and its longest
- * squared move from cur, in one pass. */
-static void trial_range(void *ctx, long lo, long hi)
-{
-  TrialRange *cx = ctx;
-  const ElBind *b = cx->b;
-  const ElDetailState *ds = &b->detail;
-  const size_t n = (size_t)b->sys.n;
-  const int *at = unknown_index(b);
-  const double *rest = ds->arap.order != NULL ? ds->arap.rest_l : b->rest;
-  const double *cur = ds->cur, *sol = b->sol;
-  double *cand = ds->cand, *X = cx->X;
-  double longest = 0.0;
-  for (long i = lo; i < hi; i++) {
-    const size_t v = 3 * (size_t)at[i];
-    double s2 = 0.0;
-    for (size_t k = 0; k < 3; k++) {
-      const size_t t = k * n + (size_t)i;
-      const double c = cur[t] - sol[t], d = c - cur[t];
-      cand[t] = c;
-      X[v + k] = rest[v + k] + c;
-      s2 += d * d;
-    }
-    longest = longer(longest, s2);
-  }
-  uint64_t bits;
-  memcpy(&bits, &longest, sizeof(bits));
-  el_max_bits(&cx->longest, bits);
-}
-
-/* The trial iterate ds->cand = ds->cur - b->sol, its rotations into ds->rot_cand; returns its
- * merit (local_fit), and in *r_step its longest move from ds->cur (NaN if any is). */
-static double trial_step(ElBind *b, double *r_slack, double *r_step)
-{
-  ElDetailState *ds = &b->detail;
-  TrialRange cx = {b, ds->arap.order != NULL ? ds->arap.X_l : b->out, 0};
-  el_parallel_range(&b->threads, (long)b->sys.n, trial_range, &cx);
-  double longest;
-  memcpy(&longest, &cx.longest, sizeof(longest));
-  *r_step = sqrt(longest);
-  return local_fit(b, ds->cand, cx.X, ds->rot_cand, r_slack);
-}
-
-/* Preserve Volume (volume.c): ds->cur += t z, z = K^-1 grad V(X) on the unknowns (X the
- * positions of ds->cur), t the root of V(X + t z) = V(rest) that el_volume_root reaches from
- * 0; without one ds->cur stays. A result that already encloses the rest volume (to rounding:
- * the rest shape, a rigid motion) is kept without a solve. Sets ds->volume_before,
- * ds->volume_restored and the volume's t_last (z stays in its grad, by vertex). */
-static ElStatus restore_volume(ElBind *b, ElIterativeResult *res, ElError *err)
-{
-  ElDetailState *ds = &b->detail;
-  ElVolume *vol = &ds->volume;
-  const size_t n = (size_t)b->sys.n;
-  const int *uv = b->sys.unknown_verts;
-  double t = 0.0;
-  vol->t_last = 0.0;
-  el_scatter_solution(b, ds->cur, b->out);
-  /* the volume and its gradient in one pass; the cubic along z in the second */
-  double d[4] = {el_volume_gradient(vol, b->out, vol->grad, ds->num_verts), 0.0, 0.0, 0.0};
-  ds->volume_before = d[0] / vol->rest_volume;
-  ds->volume_restored = el_volume_root(d, vol->rest_volume, &t);
-  if (ds->volume_restored) {
-    return EL_OK;
-  }
-  for (size_t k = 0; k < 3; k++) {
-    for (size_t i = 0; i < n; i++) {
-      b->rhs[k * n + i] = vol->grad[3 * (size_t)uv[i] + k];
-    }
-  }
-  const ElStatus st = solve_direction(b, res, err);
-  if (st != EL_OK) {
-    return st;
-  }
-  /* z by vertex: 0 at the constrained vertices (hard) */
-  memset(vol->grad, 0, sizeof(double) * 3 * (size_t)ds->num_verts);
-  for (size_t k = 0; k < 3; k++) {
-    for (size_t i = 0; i < n; i++) {
-      vol->grad[3 * (size_t)uv[i] + k] = b->sol[k * n + i];
-    }
-  }
-  el_volume_polynomial(vol->tris, NULL, NULL, vol->num_tris, vol->center, b->out, vol->grad, d);
-  ds->volume_restored = el_volume_root(d, vol->rest_volume, &t);
-  if (ds->volume_restored) {
-    for (size_t i = 0; i < 3 * n; i++) {
-      ds->cur[i] += t * b->sol[i];
-    }
-    vol->t_last = t;
-  }
-  return EL_OK;
-}
-
-/* Takes the last deform's volume correction back out of ds->cur, so that a warm start goes on
- * from the iteration's own result (its rotations were fitted there, and the stop test of the
- * first solve measures from there). */
-static void undo_volume_correction(ElBind *b)
-{
-  ElVolume *vol = &b->detail.volume;
-  const size_t n = (size_t)b->sys.n;
-  const int *uv = b->sys.unknown_verts;
-  if (vol->tris == NULL || vol->t_last == 0.0) {
-    return;
-  }
-  for (size_t k = 0; k < 3; k++) {
-    for (size_t i = 0; i < n; i++) {
-      b->detail.cur[k * n + i] -= vol->t_last * vol->grad[3 * (size_t)uv[i] + k];
-    }
-  }
-  vol->t_last = 0.0;
-}
-
-static ElStatus nonfinite_error(ElError *err)
-{
-  return el_error_set(err,
-                      EL_ERR_NONFINITE,
-                      "the detail-preserving iteration produced non-finite positions; "
-                      "lower the detail strength or use detail none");
-}
-
-/* ARAP's iteration after the first solve: L-BFGS on the merit f(x) = min_R E(x, R) / 4
- * (+ soft penalty), whose gradient is M x - rhs(R(x)): the plain alternation is the step
- * x - M^-1 grad, so with H_0 = gamma M^-1 (the factor of the bind; gamma 1 while the history
- * is empty) the first quasi-Newton step is the plain one. Each iteration: one solve for the
- * direction, one rotation fit at the trial point, which is kept if it satisfies Armijo's
- * condition; otherwise the history is dropped and the plain step taken (it never raises the
- * merit). The iteration stops on a short plain step. */
-static ElStatus quasi_newton(
-    ElBind *b, ElIterativeResult *res, int *r_count, double merit, double slack, ElError *err)
-{
-  ElDetailState *ds = &b->detail;
-  const size_t n3 = 3 * (size_t)b->sys.n;
-  int count = *r_count;
-  double gamma = 1.0; /* H_0 = gamma M^-1 */
-  el_lbfgs_reset(&ds->qn);
-  merit_gradient(b, ds->cur, ds->grad);
-  while (count < ds->max_outer) {
-    int plain = ds->qn.count == 0; /* this step is the plain alternation's */
-    memcpy(b->rhs, ds->grad, sizeof(double) * n3);
-    el_lbfgs_first_loop(&ds->qn, b->rhs);
-    ElStatus st = solve_direction(b, res, err);
-    if (st != EL_OK) {
-      return st;
-    }
-    count++;
-    if (ds->qn.count > 0) {
-      for (size_t i = 0; i < n3; i++) {
-        b->sol[i] *= gamma;
-      }
-    }
-    el_lbfgs_second_loop(&ds->qn, b->sol);
-    const double slope = -el_dot(ds->grad, b->sol, n3);
-    double merit_t = INFINITY, slack_t = 0.0, step = INFINITY;
-    if (slope < 0.0 || ds->qn.count == 0) {
-      merit_t = trial_step(b, &slack_t, &step);
-    }
-    /* Armijo's condition, up to the merits' rounding (near a rigid motion the merit is the
-     * rounding-level difference of much larger sums): twice the current merit's, not the
-     * trial's, whose own rounding grows with how far off it is and let a wild trial pass */
-    if (ds->qn.count > 0 && !(merit_t <= merit + EL_DETAIL_ARMIJO * slope + 2.0 * slack)) {
-      /* the plain step instead, with a fresh history: it never raises the merit; the rejected
-       * solve left the iterate, and so the merit, where it was */
-      el_lbfgs_reset(&ds->qn);
-      gamma = 1.0;
-      plain = 1;
-      if (ds->merit_trace != NULL) {
-        ds->merit_trace[count - 1] = merit;
-      }
-      if (count >= ds->max_outer) {
-        break;
-      }
-      memcpy(b->rhs, ds->grad, sizeof(double) * n3);
-      st = solve_direction(b, res, err);
-      if (st != EL_OK) {
-        return st;
-      }
-      count++;
-      merit_t = trial_step(b, &slack_t, &step);
-    }
-    if (!isfinite(step)) {
-      return nonfinite_error(err);
-    }
-    /* the step length the merit's parabola along this step asks for: phi(t) = merit + slope t
-     * + c t^2 through phi(1) = merit_t; the next step is scaled by it (within a factor of 2 a
-     * step, and gamma within [1, EL_DETAIL_QN_SCALE_MAX]) */
-    if (ds->qn.count > 0) {
-      const double c = merit_t - merit - slope;
-      const double t_best = c > 0.0 ? -slope / (2.0 * c) : 2.0;
-      gamma = fmin(fmax(gamma * fmin(fmax(t_best, 0.5), 2.0), 1.0), EL_DETAIL_QN_SCALE_MAX);
-    }
-    swap_ptr(&ds->cur, &ds->cand);
-    swap_ptr(&ds->rot, &ds->rot_cand);
-    merit = merit_t;
-    slack = slack_t;
-    if (ds->merit_trace != NULL && count - 1 < ds->max_outer) {
-      ds->merit_trace[count - 1] = merit;
-    }
-    if (count >= ds->max_outer || (step <= ds->stop_distance && plain)) {
-      break;
-    }
-    swap_ptr(&ds->grad, &ds->grad_prev);
-    merit_gradient(b, ds->cur, ds->grad);
-    if (step <= ds->stop_distance) {
-      /* a short quasi-Newton step need not mean a short plain one (the stop's measure): the
-       * next step is the plain one, and stops the iteration if it is short too */
-      el_lbfgs_reset(&ds->qn);
-      gamma = 1.0;
-    }
-    else {
-      el_lbfgs_push(&ds->qn, ds->cur, ds->cand, ds->grad, ds->grad_prev);
-    }
-  }
-  *r_count = count;
-  return EL_OK;
-}
-
-/* DEND's and SR-ARAP's iteration after the first solve: the alternation, each iteration
- * also forming the Anderson-accelerated candidate from the last iterates and keeping
- * whichever of the plain step and the candidate has the lower merit (Peng et al.'s
- * safeguard); a rejected candidate restarts the acceleration. (DEND's corner rotations and
- * SR-ARAP's Jacobi sweep do not minimize the merit for the positions, so its gradient is not
- * M x - rhs and the quasi-Newton iteration does not apply.) */
-static ElStatus accelerated_alternation(
-    ElBind *b, ElIterativeResult *res, int *r_count, double merit, ElError *err)
-{
-  ElDetailState *ds = &b->detail;
-  const size_t n = (size_t)b->sys.n;
-  int count = *r_count;
-  el_anderson_reset(&ds->aa);
-  while (count < ds->max_outer) {
-    build_rhs(b);
-    const ElStatus st = el_bind_solve(b, b->rhs, b->sol, res, err);
-    if (st != EL_OK) {
-      return st;
-    }
-    count++;
-    const double *g = b->sol;
-    const double step = max_step(b, g, ds->cur);
-    if (!isfinite(step)) {
-      return nonfinite_error(err);
-    }
-    if (step <= ds->stop_distance || count == ds->max_outer) {
-      memcpy(ds->cur, g, sizeof(double) * 3 * n);
-      break;
-    }
-    /* the accelerated candidate, kept if it lowers the merit below the current iterate's;
-     * otherwise the plain step g */
-    el_anderson_step(&ds->aa, ds->cur, g, ds->cand);
-    double merit_cand = INFINITY;
-    if (ds->aa.count > 0) {
-      merit_cand = local_step(b, ds->cand, ds->rot_cand, NULL);
-    }
-    if (merit_cand <= merit) {
-      swap_ptr(&ds->cur, &ds->cand);
-      swap_ptr(&ds->rot, &ds->rot_cand);
-      merit = merit_cand;
-    }
-    else {
-      memcpy(ds->cur, g, sizeof(double) * 3 * n);
-      merit = local_step(b, g, ds->rot_plain, NULL);
-      swap_ptr(&ds->rot, &ds->rot_plain);
-      if (ds->aa.count > 0) {
-        el_anderson_reset(&ds->aa);
-      }
-    }
-    if (ds->merit_trace != NULL && count - 1 < ds->max_outer) {
-      ds->merit_trace[count - 1] = merit;
-    }
-  }
-  *r_count = count;
+  el_detail_local_step(b, L->sol, ds->rot_plain, NULL);
+  el_detail_swap(&ds->rot, &ds->rot_plain);
   return EL_OK;
 }
 
@@ -791,7 +333,7 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
     /* the rest shape encloses the rest volume (kept without a solve); a part whose every
      * vertex is constrained can still have moved */
     if (ds->volume.tris != NULL) {
-      const ElStatus st = restore_volume(b, res, err);
+      const ElStatus st = el_detail_restore_volume(b, res, err);
       if (st != EL_OK) {
         return st;
       }
@@ -816,7 +358,7 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
   ElStatus st = EL_OK;
   const int warm = ds->have_warm;
   if (warm) {
-    undo_volume_correction(b);
+    el_detail_undo_volume_correction(b);
   }
   if (ds->arap.order != NULL) {
     /* the constrained vertices' targets (b->out holds them) by slot */
@@ -833,7 +375,7 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
       }
     }
   }
-  build_rhs(b);
+  el_detail_build_rhs(b);
   st = el_bind_solve(b, b->rhs, b->sol, res, err);
   if (st != EL_OK) {
     return st;
@@ -841,25 +383,26 @@ ElStatus el_detail_deform(ElBind *b, ElIterativeResult *res, int *r_outer, ElErr
   int count = 1;
   /* with a warm start ds->cur still holds the previous result: stop at once if this solve
    * lands within the tolerance of it */
-  const int done = warm && max_step(b, b->sol, ds->cur) <= ds->stop_distance;
+  const int done = warm && el_detail_max_step(b, b->sol, ds->cur) <= ds->stop_distance;
   memcpy(ds->cur, b->sol, sizeof(double) * 3 * n);
   double merit = INFINITY, slack = 0.0;
   if (count < ds->max_outer && !done) {
-    merit = local_step(b, ds->cur, ds->rot_plain, &slack);
-    swap_ptr(&ds->rot, &ds->rot_plain);
+    merit = el_detail_local_step(b, ds->cur, ds->rot_plain, &slack);
+    el_detail_swap(&ds->rot, &ds->rot_plain);
     if (ds->merit_trace != NULL) {
       ds->merit_trace[0] = merit;
     }
   }
   if (count < ds->max_outer && !done) {
-    st = el_detail_uses_quasi_newton(ds) ? quasi_newton(b, res, &count, merit, slack, err) :
-                                           accelerated_alternation(b, res, &count, merit, err);
+    st = el_detail_uses_quasi_newton(ds) ?
+             el_detail_quasi_newton(b, res, &count, merit, slack, err) :
+             el_detail_alternation(b, res, &count, merit, err);
     if (st != EL_OK) {
       return st;
     }
   }
   if (ds->volume.tris != NULL) {
-    st = restore_volume(b, res, err);
+    st = el_detail_restore_volume(b, res, err);
     if (st != EL_OK) {
       return st;
     }

@@ -263,8 +263,8 @@ void el_supernodal_free(ElSupernodal *s);
 /* From now on the solves read a single-precision copy of L's values (made here; the
  * arithmetic stays in double): A^-1 is then replaced by the exact inverse of a symmetric
  * positive definite matrix within float's rounding of A, half the bytes a solve reads. For
- * solves that are a preconditioner only (ARAP's quasi-Newton directions, detail.c). Returns 0,
- * and the solves stay in double, when out of memory or when a value does not fit a float. */
+ * solves that are a preconditioner only (ARAP's quasi-Newton directions, quasi_newton.c). Returns
+ * 0, and the solves stay in double, when out of memory or when a value does not fit a float. */
 int el_supernodal_use_single(ElSupernodal *s);
 /* Back to L's own values (frees the copy; the tests compare the two precisions). */
 void el_supernodal_use_double(ElSupernodal *s);
@@ -380,7 +380,8 @@ ElStatus el_iterative_setup(ElIterative *it,
 void el_iterative_solve(ElIterative *it, const double *b, double *x, ElIterativeResult *res);
 void el_iterative_free(ElIterative *it);
 
-/* ---- detail.c, dend.c, arap.c: the detail-preserving nonlinear modes ------------------- */
+/* ---- detail.c (detail.h), dend.c, arap.c: the detail-preserving nonlinear modes
+ * ------------------- */
 
 /* DEND (dend.c, thesis IV.2.1.1): the cross-product fit of the rest Laplacian coordinates. */
 typedef struct ElDend {
@@ -507,7 +508,7 @@ ElStatus el_detail_setup(ElDetailState *ds,
                          cholmod_common *cc,
                          ElError *err);
 void el_detail_free(ElDetailState *ds, cholmod_common *cc);
-/* 1 where a detail mode's deform iterates by quasi-Newton (detail.c): its gradient is exact
+/* 1 where a detail mode's deform iterates by quasi-Newton (quasi_newton.c): its gradient is exact
  * and the bind's solves are only the iteration's preconditioner. */
 int el_detail_uses_quasi_newton(const ElDetailState *ds);
 

@@ -19,13 +19,14 @@
  * V(X + t z) = V(rest) that Newton's method reaches from 0 along a monotone stretch of the
  * cubic. The determinant is linear in each corner, so V(X + t z) is the cubic
  * d0 + d1 t + d2 t^2 + d3 t^3 (el_volume_polynomial), and d1 = grad V . z = g^T K^-1 g > 0
- * for such K (el_volume_root); detail.c applies it, and takes it back out of a warm start. The
- * correction is smooth and spread over the free region, where the iteration's own change of volume
- * is (ARAP's and DEND's surface energies do not see the volume: a bent tube flattens its
- * cross-sections). Measured after 10 iterations of a 90 degree turn (docs/method.md): ARAP's
- * rigidity error changed by -1 % on the thesis bar (volume 1.035 before), +0.7 % on the armadillo
- * (1.006), +1 % on the elephant (0.986); on the bunny, whose turned ears fold through its back (a
- * signed volume of 0.63), restoring the volume inflates the body and the error grows by a third.
+ * for such K (el_volume_root); volume_correction.c applies it, and takes it back out of a warm
+ * start. The correction is smooth and spread over the free region, where the iteration's own
+ * change of volume is (ARAP's and DEND's surface energies do not see the volume: a bent tube
+ * flattens its cross-sections). Measured after 10 iterations of a 90 degree turn (docs/method.md):
+ * ARAP's rigidity error changed by -1 % on the thesis bar (volume 1.035 before), +0.7 % on the
+ * armadillo (1.006), +1 % on the elephant (0.986); on the bunny, whose turned ears fold through
+ * its back (a signed volume of 0.63), restoring the volume inflates the body and the error grows
+ * by a third.
  */
 #include "solver.h"
 
