@@ -1,10 +1,11 @@
 /*
- * test_contention.c - threads.c's busy-machine back-off: the parallel loops of a handle go to
- * the calling thread when their workers start or run late, and the results do not change.
+ * test_contention.c - threads.c's busy-machine back-off: the parallel loops of a handle use
+ * fewer threads when their workers start or run late, and the results do not change.
  *
- *  1. The rule (el_contention_note, el_contention_serial), on given times: prompt loops never
- *     send the loops to one thread; EL_LATE_STRIKES late loops within EL_LATE_WINDOW do, for
- *     EL_SERIAL_BACKOFF seconds from the loop that made the count, and the window starts
+ *  1. The rule (el_contention_note, el_contention_team), on given times: prompt loops never
+ *     reduce the threads; EL_LATE_STRIKES late loops within EL_LATE_WINDOW halve them (two to
+ *     one; eight to four, then two, then one while still late, never fewer), for
+ *     EL_LATE_BACKOFF seconds from the loop that made the count, and the window starts
  *     afresh; late loops further apart than the window do not; a loop at most EL_LATE_START
  *     late is prompt.
  *  2. el_parallel_range_weighted with a handle's state: a loop whose worker sleeps 5 ms (it
@@ -33,38 +34,54 @@ static void test_rule(void)
   memset(&c, 0, sizeof(c));
   double now = 100.0;
   for (int k = 0; k < 1000; k++, now += 1e-3) {
-    TM_CHECK(!el_contention_note(&c, 0.5 * EL_LATE_START, now), "a prompt loop at %d", k);
-    TM_CHECK(!el_contention_serial(&c, now), "serial after prompt loops at %d", k);
+    TM_CHECK(!el_contention_note(&c, 0.5 * EL_LATE_START, now, 2), "a prompt loop at %d", k);
+    TM_CHECK(el_contention_team(&c, now, 2) == 2, "reduced after prompt loops at %d", k);
   }
   /* exactly EL_LATE_START is prompt */
-  TM_CHECK(!el_contention_note(&c, EL_LATE_START, now), "a loop EL_LATE_START late is late");
-  TM_CHECK(!el_contention_note(&c, EL_LATE_START, now), "a loop EL_LATE_START late is late");
+  TM_CHECK(!el_contention_note(&c, EL_LATE_START, now, 2), "a loop EL_LATE_START late is late");
+  TM_CHECK(!el_contention_note(&c, EL_LATE_START, now, 2), "a loop EL_LATE_START late is late");
   /* late loops EL_LATE_WINDOW apart: never two in one window */
   for (int k = 0; k < 20; k++) {
-    TM_CHECK(!el_contention_note(&c, 10.0 * EL_LATE_START, now), "late loop %d", k);
+    TM_CHECK(!el_contention_note(&c, 10.0 * EL_LATE_START, now, 2), "late loop %d", k);
     for (int q = 0; q < EL_LATE_WINDOW - 1; q++) {
-      TM_CHECK(!el_contention_note(&c, 0.0, now), "prompt loop %d.%d", k, q);
+      TM_CHECK(!el_contention_note(&c, 0.0, now, 2), "prompt loop %d.%d", k, q);
     }
   }
   TM_CHECK(c.spells == 0, "%ld spells without contention", c.spells);
-  /* two late loops within the window */
-  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now), "the first strike");
+  /* two late loops within the window: two threads become one */
+  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now, 2), "the first strike");
   for (int q = 0; q < EL_LATE_WINDOW - 2; q++) {
-    TM_CHECK(!el_contention_note(&c, 0.0, now), "prompt loop %d", q);
+    TM_CHECK(!el_contention_note(&c, 0.0, now, 2), "prompt loop %d", q);
   }
-  TM_CHECK(el_contention_note(&c, 3.0 * EL_LATE_START, now), "the second strike in the window");
+  TM_CHECK(el_contention_note(&c, 3.0 * EL_LATE_START, now, 2), "the second strike in the window");
   TM_CHECK(c.spells == 1 && c.late_mask == 0, "spells %ld, mask %#x", c.spells, c.late_mask);
-  TM_CHECK(el_contention_serial(&c, now), "serial at the strike");
-  TM_CHECK(el_contention_serial(&c, now + 0.999 * EL_SERIAL_BACKOFF),
-           "serial within the back-off");
-  TM_CHECK(!el_contention_serial(&c, now + EL_SERIAL_BACKOFF), "serial after the back-off");
+  TM_CHECK(el_contention_team(&c, now, 2) == 1, "two threads at the strike");
+  TM_CHECK(el_contention_team(&c, now + 0.999 * EL_LATE_BACKOFF, 2) == 1,
+           "two threads within the back-off");
+  TM_CHECK(el_contention_team(&c, now + EL_LATE_BACKOFF, 2) == 2, "one thread after the back-off");
   /* the window started afresh: one more late loop is one strike */
-  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now + 2.0), "one strike after a spell");
-  TM_CHECK(el_contention_note(&c, 2.0 * EL_LATE_START, now + 2.0), "two strikes after a spell");
+  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now + 2.0, 2), "one strike after a spell");
+  TM_CHECK(el_contention_note(&c, 2.0 * EL_LATE_START, now + 2.0, 2), "two strikes after a spell");
   TM_CHECK(c.spells == 2, "spells %ld", c.spells);
-  printf("rule: prompt loops, isolated late loops, %d late in %d, the back-off: ok\n",
+  /* eight threads: halved, and halved again while still late; never below one */
+  memset(&c, 0, sizeof(c));
+  const int teams[] = {8, 4, 2, 1};
+  for (int s = 0; s < 3; s++) {
+    const int team = el_contention_team(&c, now, 8);
+    TM_CHECK(team == teams[s], "spell %d: %d threads, %d expected", s, team, teams[s]);
+    el_contention_note(&c, 2.0 * EL_LATE_START, now, team);
+    TM_CHECK(el_contention_note(&c, 2.0 * EL_LATE_START, now, team), "strikes of spell %d", s);
+    TM_CHECK(el_contention_team(&c, now, 8) == teams[s + 1],
+             "after spell %d: %d threads",
+             s,
+             el_contention_team(&c, now, 8));
+  }
+  TM_CHECK(el_contention_team(&c, now, 1) == 1, "one thread of one");
+  TM_CHECK(el_contention_team(&c, now + 2.0 * EL_LATE_BACKOFF, 8) == 8, "all after it");
+  printf("rule: prompt loops, isolated late loops, %d late in %d halve the threads for %g s: ok\n",
          EL_LATE_STRIKES,
-         EL_LATE_WINDOW);
+         EL_LATE_WINDOW,
+         EL_LATE_BACKOFF);
 }
 
 typedef struct Probe {
@@ -147,7 +164,8 @@ static void test_same_bits(void)
   b->threads.parallel_min = 0;
   bt_deform(b, targets, split, NULL, "split");
   el_bind_reset_warm_start(b);
-  b->contention.serial_until = INFINITY;
+  b->contention.reduced_until = INFINITY;
+  b->contention.team = 1;
   b->contention.late_mask = 0;
   bt_deform(b, targets, serial, NULL, "one thread");
   TM_CHECK(b->contention.late_mask == 0,

@@ -24,32 +24,34 @@
 /* ---- threads.c: BLAS / OpenMP thread counts around CHOLMOD calls ------------------------ */
 
 /* A busy machine, seen from the parallel loops (threads.c): when a loop's worker thread
- * starts late, its core is running something else (another program, or another of the
- * caller's threads: Blender evaluating another object), and every parallel loop then waits
- * for a scheduler time slice. After EL_LATE_STRIKES late starts among the last
- * EL_LATE_WINDOW parallel loops, the loops run on the calling thread for EL_SERIAL_BACKOFF
- * seconds, then try the threads again. Per handle; read and written only by the thread that
- * calls the loops (a handle is used by one thread at a time). */
+ * starts or runs late, its core is running something else (another program, or another of
+ * the caller's threads: Blender evaluating another object), and every parallel loop then
+ * waits for a scheduler time slice. After EL_LATE_STRIKES late loops among the last
+ * EL_LATE_WINDOW parallel loops, the loops use half the late loop's threads (on 2 cores: the
+ * calling thread alone) for EL_LATE_BACKOFF seconds, then try all of them again. Per
+ * handle; read and written only by the thread that calls the loops (a handle is used by one
+ * thread at a time). */
 typedef struct ElContention {
-  double serial_until; /* omp_get_wtime() until which the loops run on one thread */
-  unsigned late_mask;  /* the last EL_LATE_WINDOW parallel loops: bit 0 the newest, set if a
-                          worker started late */
-  long spells;         /* how often the loops went to one thread */
+  double reduced_until; /* omp_get_wtime() until which the loops use at most `team` threads */
+  int team;             /* that many: half the team of the loop that made the count, >= 1 */
+  unsigned late_mask;   /* the last EL_LATE_WINDOW parallel loops: bit 0 the newest, set if a
+                           thread of it was late */
+  long spells;          /* how often the loops were reduced */
 } ElContention;
-/* A worker this long (seconds) after the caller entered the loop started late: waking a
- * spinning worker takes microseconds and a sleeping one about 0.1 ms, while a worker whose
- * core runs another thread waits for a time slice (milliseconds). Measured on the 100k bar's
- * ARAP deform: idle, 484 of 500 loops started within 10 us and none between 0.3 and 1 ms;
- * with one busy process on the other core, 181 of 500 started 1-10 ms late. */
+/* A thread this long (seconds) not running between the loop's start and its own end was
+ * late: waking a spinning worker takes microseconds and a sleeping one about 0.1 ms, while a
+ * worker whose core runs another thread waits for a time slice (milliseconds). Measured on
+ * the 100k bar's ARAP deform: idle, 484 of 500 loops started within 10 us and none between 0.3
+ * and 1 ms; with one busy process on the other core, 181 of 500 started 1-10 ms late. */
 #define EL_LATE_START 1.0e-3
 #define EL_LATE_WINDOW 8
 #define EL_LATE_STRIKES 2
-#define EL_SERIAL_BACKOFF 1.0
-/* Notes one parallel loop that started at `now` and whose latest worker started `late`
- * seconds after it; 1 if the loops now go to one thread. */
-int el_contention_note(ElContention *c, double late, double now);
-/* 1 while the loops run on one thread at `now`. */
-int el_contention_serial(const ElContention *c, double now);
+#define EL_LATE_BACKOFF 1.0
+/* Notes one parallel loop of `team` threads that started at `now` and whose latest thread
+ * lost `late` seconds; 1 if the loops are now reduced. */
+int el_contention_note(ElContention *c, double late, double now, int team);
+/* The threads a loop may use at `now`, of `count`. */
+int el_contention_team(const ElContention *c, double now, int count);
 
 typedef struct ElThreads {
   void (*blas_set)(int); /* openblas_set_num_threads, or NULL if BLAS is not OpenBLAS */

@@ -32,10 +32,11 @@
  * measures the time it was not running, from the loop's start to its own end less its CPU
  * time (CLOCK_THREAD_CPUTIME_ID: a late start and any time slice lost while working), and
  * the longest counts as late above EL_LATE_START. After EL_LATE_STRIKES late loops among the
- * last EL_LATE_WINDOW the handle's loops run on the calling thread for EL_SERIAL_BACKOFF
- * seconds (the workers then go to sleep instead of spinning against the other work), and the
- * next split loop after that measures again. The split never changes a result, so neither
- * does this; bench/README.md has the measurements.
+ * last EL_LATE_WINDOW the handle's loops use half as many threads (on 2 cores the calling
+ * thread alone, whose workers then go to sleep instead of spinning against the other work)
+ * for EL_LATE_BACKOFF seconds, and halve again if they are still late; after that they try
+ * all of them again. The split never changes a result, so neither does this; bench/README.md
+ * has the measurements.
  */
 #define _GNU_SOURCE
 #include "solver.h"
@@ -118,19 +119,20 @@ static double thread_cpu_seconds(void)
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-int el_contention_serial(const ElContention *c, double now)
+int el_contention_team(const ElContention *c, double now, int count)
 {
-  return now < c->serial_until;
+  return now < c->reduced_until && c->team < count ? c->team : count;
 }
 
-int el_contention_note(ElContention *c, double late, double now)
+int el_contention_note(ElContention *c, double late, double now, int team)
 {
   const unsigned window = (1u << EL_LATE_WINDOW) - 1u;
   c->late_mask = ((c->late_mask << 1) | (late > EL_LATE_START ? 1u : 0u)) & window;
   if (__builtin_popcount(c->late_mask) < EL_LATE_STRIKES) {
     return 0;
   }
-  c->serial_until = now + EL_SERIAL_BACKOFF;
+  c->reduced_until = now + EL_LATE_BACKOFF;
+  c->team = team / 2 > 1 ? team / 2 : 1;
   c->late_mask = 0;
   c->spells++;
   return 1;
@@ -151,11 +153,12 @@ void el_parallel_range_weighted(const ElThreads *t, long n, long weight, ElRange
     count = t->loop_threads;
   }
   ElContention *busy = t->contention;
-  const double start = busy != NULL && n * weight >= t->parallel_min && count > 1 ?
-                           omp_get_wtime() :
-                           0.0;
-  if (n * weight >= t->parallel_min && count > 1 &&
-      (busy == NULL || !el_contention_serial(busy, start))) {
+  const int wide = n * weight >= t->parallel_min && count > 1;
+  const double start = busy != NULL && wide ? omp_get_wtime() : 0.0;
+  if (busy != NULL && wide) {
+    count = el_contention_team(busy, start, count);
+  }
+  if (wide && count > 1) {
     uint64_t latest = 0; /* the longest time a thread was not running, as bits (el_max_bits) */
 #  pragma omp parallel num_threads(count)
     {
@@ -174,7 +177,7 @@ void el_parallel_range_weighted(const ElThreads *t, long n, long weight, ElRange
     if (busy != NULL) {
       double late;
       memcpy(&late, &latest, sizeof(late));
-      el_contention_note(busy, late, start);
+      el_contention_note(busy, late, start, count);
     }
     return;
   }
