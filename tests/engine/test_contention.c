@@ -6,16 +6,17 @@
  *     reduce the threads; EL_LATE_STRIKES late loops within EL_LATE_WINDOW halve them (two to
  *     one; eight to four, then two, then one while still late, never fewer), for
  *     EL_LATE_BACKOFF seconds from the loop that made the count, and the window starts
- *     afresh; late loops further apart than the window do not; a loop at most EL_LATE_START
- *     late is prompt.
+ *     afresh; late loops further apart than the window, or than EL_LATE_BACKOFF in time, do
+ *     not; a loop at most EL_LATE_START late, or whose loss is NaN (a clock failed), is
+ *     prompt.
  *  2. el_parallel_range_weighted with a handle's state: a loop whose worker sleeps 5 ms (it
  *     does not run: its CPU time stays small while the loop's wall time grows, as when another
  *     thread holds its core) counts as late, and after EL_LATE_STRIKES such loops the next
  *     loop runs as one call [0, n) on the calling thread; a state without back-off splits.
  *     OpenMP is set to two threads, so the loops split on any machine.
- *  3. A handle (ARAP on the detail bar, every loop split: parallel_min 0) deforms to the same
- *     bits with its loops sent to one thread as with them split, and a deform on one thread
- *     notes no loop.
+ *  3. A handle (ARAP on the detail bar, every loop split: parallel_min 0, no busy-machine
+ *     state) deforms to the same bits with its loops reduced to one thread, and a deform on
+ *     one thread notes no loop.
  */
 #include "bindtest.h"
 #include "solver.h"
@@ -48,6 +49,15 @@ static void test_rule(void)
     }
   }
   TM_CHECK(c.spells == 0, "%ld spells without contention", c.spells);
+  /* two late loops within the window, but more than EL_LATE_BACKOFF apart */
+  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now, 2), "an old strike");
+  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now + 1.5 * EL_LATE_BACKOFF, 2),
+           "a strike long after the last loop counted the old one");
+  now += 1.5 * EL_LATE_BACKOFF;
+  TM_CHECK(!el_contention_note(&c, 0.0, now, 2), "a prompt loop");
+  /* a clock that failed (NaN) is prompt */
+  TM_CHECK(!el_contention_note(&c, NAN, now, 2), "a NaN loss counted late");
+  now += 2.0 * EL_LATE_BACKOFF; /* the strike above is old from here on */
   /* two late loops within the window: two threads become one */
   TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now, 2), "the first strike");
   for (int q = 0; q < EL_LATE_WINDOW - 2; q++) {
@@ -162,14 +172,17 @@ static void test_same_bits(void)
   ElBind *b = bt_bind(&m, &p, "ARAP bar");
   TM_CHECK(b->threads.contention == &b->contention, "the handle's loops have no state");
   b->threads.parallel_min = 0;
+  /* split whatever the machine's load: no state */
+  b->threads.contention = NULL;
   bt_deform(b, targets, split, NULL, "split");
   el_bind_reset_warm_start(b);
+  b->threads.contention = &b->contention;
   b->contention.reduced_until = INFINITY;
   b->contention.team = 1;
-  b->contention.late_mask = 0;
+  b->contention.late_mask = 1u;
   bt_deform(b, targets, serial, NULL, "one thread");
-  TM_CHECK(b->contention.late_mask == 0,
-           "a deform on one thread noted loops (%#x)",
+  TM_CHECK(b->contention.late_mask == 1u,
+           "a deform on one thread noted loops (mask %#x)",
            b->contention.late_mask);
   TM_CHECK(memcmp(split, serial, sizeof(double) * n3) == 0,
            "one thread differs from the split by %.3g",

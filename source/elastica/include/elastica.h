@@ -387,7 +387,8 @@ ElStatus el_deform_affine(ElBind *bind,
 
 /* 1 if every FIXED and HANDLE vertex of `co` (3 * num_verts floats, the modifier's input)
  * is exactly at its bind-time position (as float), else 0 (also for NULL arguments).
- * Reads only the constrained vertices. */
+ * Reads only the constrained vertices; like every call on a handle, not beside another call
+ * on the same handle (its parallel loops keep the handle's busy-machine state). */
 int el_bind_inputs_at_rest(const ElBind *bind, const float *co);
 
 /* The modifier's call: input positions `co` (3 * num_verts floats; may alias r_positions)
@@ -430,11 +431,11 @@ static inline long long el_basis_count(int num_verts, int num_handles)
 }
 
 /* Threads of this handle's per-vertex loops: 0 = OpenMP's default (all cores; the default),
- * 1 = none, n = at most n. The positions are the same bits for any value. A busy machine
- * (more runnable threads than cores) can make a parallel loop wait for a thread that is
- * not running: there 1 is faster. The fast path's combination of the basis runs on the
- * calling thread whatever the value: it is bound by memory bandwidth, which one core fills
- * (bench/README.md). */
+ * 1 = none, n = at most n. The positions are the same bits for any value. On a busy machine
+ * (more runnable threads than cores), where a parallel loop would wait for a thread that is
+ * not running, the handle uses fewer threads by itself for a while. The fast path's combination of
+ * the basis runs on the calling thread whatever the value: it is bound by memory bandwidth, which
+ * one core fills (bench/README.md). */
 void el_bind_set_threads(ElBind *bind, int threads);
 
 /* Number of floats of the exported basis, 0 if the handle has none. */

@@ -11,7 +11,6 @@
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
-#include <stdlib.h>
 #include <string.h>
 
 /* The merit's rounding error in units of DBL_EPSILON times the sum of the squares it is the

@@ -23,19 +23,20 @@
 
 /* ---- threads.c: BLAS / OpenMP thread counts around CHOLMOD calls ------------------------ */
 
-/* A busy machine, seen from the parallel loops (threads.c): when a loop's worker thread
+/* A busy machine, seen from the parallel loops (contention.c): when a loop's worker thread
  * starts or runs late, its core is running something else (another program, or another of
  * the caller's threads: Blender evaluating another object), and every parallel loop then
  * waits for a scheduler time slice. After EL_LATE_STRIKES late loops among the last
- * EL_LATE_WINDOW parallel loops, the loops use half the late loop's threads (on 2 cores: the
- * calling thread alone) for EL_LATE_BACKOFF seconds, then try all of them again. Per
- * handle; read and written only by the thread that calls the loops (a handle is used by one
- * thread at a time). */
+ * EL_LATE_WINDOW parallel loops (within EL_LATE_BACKOFF seconds), the loops use half the late
+ * loop's threads (on 2 cores: the calling thread alone) for EL_LATE_BACKOFF seconds, then try
+ * all of them again. Per handle; read and written only by the thread that calls the loops (a
+ * handle is used by one thread at a time, el_bind_inputs_at_rest included). */
 typedef struct ElContention {
-  double reduced_until; /* omp_get_wtime() until which the loops use at most `team` threads */
+  double reduced_until; /* el_monotonic_seconds() until which the loops use at most `team` */
   int team;             /* that many: half the team of the loop that made the count, >= 1 */
   unsigned late_mask;   /* the last EL_LATE_WINDOW parallel loops: bit 0 the newest, set if a
                            thread of it was late */
+  double last_note;     /* when the newest of them started */
   long spells;          /* how often the loops were reduced */
 } ElContention;
 /* A thread this long (seconds) not running between the loop's start and its own end was
@@ -48,10 +49,13 @@ typedef struct ElContention {
 #define EL_LATE_STRIKES 2
 #define EL_LATE_BACKOFF 1.0
 /* Notes one parallel loop of `team` threads that started at `now` and whose latest thread
- * lost `late` seconds; 1 if the loops are now reduced. */
+ * lost `late` seconds (NaN: prompt); 1 if the loops are now reduced. */
 int el_contention_note(ElContention *c, double late, double now, int team);
 /* The threads a loop may use at `now`, of `count`. */
 int el_contention_team(const ElContention *c, double now, int count);
+/* CLOCK_MONOTONIC and the calling thread's CPU time, in seconds (NaN if the clock fails). */
+double el_monotonic_seconds(void);
+double el_thread_cpu_seconds(void);
 
 typedef struct ElThreads {
   void (*blas_set)(int); /* openblas_set_num_threads, or NULL if BLAS is not OpenBLAS */
@@ -91,7 +95,8 @@ typedef struct ElThreadsSaved {
 #define EL_COMBINE_SERIAL_PROCS 2
 
 /* Runs fn(ctx, lo, hi) over a fixed split of [0, n): with T threads (n >= t->parallel_min,
- * OpenMP on, more than one thread allowed by t->loop_threads and OpenMP), thread i gets
+ * OpenMP on, more than one thread allowed by t->loop_threads, OpenMP and, on a busy machine,
+ * t->contention: contention.c), thread i gets
  * [n i / T, n (i + 1) / T); otherwise one call fn(ctx, 0, n). A result computed per index
  * never depends on the split. */
 typedef void (*ElRangeFn)(void *ctx, long lo, long hi);
@@ -382,8 +387,7 @@ ElStatus el_iterative_setup(ElIterative *it,
 void el_iterative_solve(ElIterative *it, const double *b, double *x, ElIterativeResult *res);
 void el_iterative_free(ElIterative *it);
 
-/* ---- detail.c (detail.h), dend.c, arap.c: the detail-preserving nonlinear modes
- * ------------------- */
+/* ---- detail.c (detail.h), dend.c, arap.c: the detail-preserving modes ------------------- */
 
 /* DEND (dend.c, thesis IV.2.1.1): the cross-product fit of the rest Laplacian coordinates. */
 typedef struct ElDend {

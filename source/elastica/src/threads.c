@@ -23,20 +23,8 @@
  * a missing symbol sets a dlerror string, which allocates; a deform only calls the
  * pointers it found.
  *
- * A busy machine (ElContention, per handle). A parallel loop waits at its end for its
- * slowest thread. When another program, or another thread of the caller (Blender evaluating
- * a second object), holds a core, the loop's worker on that core runs only when the
- * scheduler gives it a time slice, and every loop of an iteration then waits milliseconds
- * for it: with one busy process beside it on the 2 cores, an ARAP iteration of a 17k-vertex
- * mesh took 8.7-9.3 ms on two threads against about 3 on one. So each thread of a split loop
- * measures the time it was not running, from the loop's start to its own end less its CPU
- * time (CLOCK_THREAD_CPUTIME_ID: a late start and any time slice lost while working), and
- * the longest counts as late above EL_LATE_START. After EL_LATE_STRIKES late loops among the
- * last EL_LATE_WINDOW the handle's loops use half as many threads (on 2 cores the calling
- * thread alone, whose workers then go to sleep instead of spinning against the other work)
- * for EL_LATE_BACKOFF seconds, and halve again if they are still late; after that they try
- * all of them again. The split never changes a result, so neither does this; bench/README.md
- * has the measurements.
+ * The split loops measure how long their threads were not running, and a handle on a busy
+ * machine uses fewer of them for a while (contention.c).
  */
 #define _GNU_SOURCE
 #include "solver.h"
@@ -44,7 +32,6 @@
 #include <dlfcn.h>
 #include <math.h>
 #include <string.h>
-#include <time.h>
 #ifdef _OPENMP
 #  include <omp.h>
 #endif
@@ -109,35 +96,6 @@ void el_threads_restore(const ElThreads *t, ElThreadsSaved saved)
 #endif
 }
 
-/* The calling thread's CPU time (seconds). */
-static double thread_cpu_seconds(void)
-{
-  struct timespec ts;
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) {
-    return 0.0;
-  }
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-int el_contention_team(const ElContention *c, double now, int count)
-{
-  return now < c->reduced_until && c->team < count ? c->team : count;
-}
-
-int el_contention_note(ElContention *c, double late, double now, int team)
-{
-  const unsigned window = (1u << EL_LATE_WINDOW) - 1u;
-  c->late_mask = ((c->late_mask << 1) | (late > EL_LATE_START ? 1u : 0u)) & window;
-  if (__builtin_popcount(c->late_mask) < EL_LATE_STRIKES) {
-    return 0;
-  }
-  c->reduced_until = now + EL_LATE_BACKOFF;
-  c->team = team / 2 > 1 ? team / 2 : 1;
-  c->late_mask = 0;
-  c->spells++;
-  return 1;
-}
-
 void el_parallel_range(const ElThreads *t, long n, ElRangeFn fn, void *ctx)
 {
   el_parallel_range_weighted(t, n, 1, fn, ctx);
@@ -154,30 +112,38 @@ void el_parallel_range_weighted(const ElThreads *t, long n, long weight, ElRange
   }
   ElContention *busy = t->contention;
   const int wide = n * weight >= t->parallel_min && count > 1;
-  const double start = busy != NULL && wide ? omp_get_wtime() : 0.0;
+  const double start = busy != NULL && wide ? el_monotonic_seconds() : 0.0;
   if (busy != NULL && wide) {
     count = el_contention_team(busy, start, count);
   }
   if (wide && count > 1) {
-    uint64_t latest = 0; /* the longest time a thread was not running, as bits (el_max_bits) */
+    /* the longest time a thread was not running, as bits (el_max_bits), and the team OpenMP
+     * gave (it may be smaller than asked) */
+    uint64_t latest = 0;
+    int team_got = count;
 #  pragma omp parallel num_threads(count)
     {
       const long i = omp_get_thread_num(), team = omp_get_num_threads();
-      const double cpu0 = busy != NULL ? thread_cpu_seconds() : 0.0;
+      const double cpu0 = busy != NULL ? el_thread_cpu_seconds() : 0.0;
       fn(ctx, n * i / team, n * (i + 1) / team);
       if (busy != NULL) {
         /* from the loop's start to this thread's end, the time it did not run: its late
-         * start, and any time slice it lost while working */
-        const double lost = fmax(omp_get_wtime() - start - (thread_cpu_seconds() - cpu0), 0.0);
-        uint64_t bits;
-        memcpy(&bits, &lost, sizeof(bits));
-        el_max_bits(&latest, bits);
+         * start, and any time slice it lost while working (NaN if a clock failed: prompt) */
+        const double lost = el_monotonic_seconds() - start - (el_thread_cpu_seconds() - cpu0);
+        if (lost > 0.0) {
+          uint64_t bits;
+          memcpy(&bits, &lost, sizeof(bits));
+          el_max_bits(&latest, bits);
+        }
+        if (i == 0) {
+          team_got = (int)team;
+        }
       }
     }
     if (busy != NULL) {
       double late;
       memcpy(&late, &latest, sizeof(late));
-      el_contention_note(busy, late, start, count);
+      el_contention_note(busy, late, start, team_got);
     }
     return;
   }
