@@ -29,7 +29,9 @@
  *      factor s_i = L_ii / Lvor_ii expresses G in the units of the chosen Laplacian).
  *
  * Threading: a handle may be used by one thread at a time; different handles are
- * independent (no global state; each handle owns its own CHOLMOD/UMFPACK state).
+ * independent (no global state; each handle owns its own CHOLMOD/UMFPACK state), and
+ * handles used from several threads at once give the bits they give one after another
+ * (tests/engine/test_concurrency.c).
  *
  * Memory: el_bind allocates everything a deform needs. el_deform / el_deform_float /
  * el_deform_affine / el_deform_handles never allocate, never refactor and never read the
