@@ -46,6 +46,9 @@ run_blender errors     "${common[@]}" --python "$here/test_errors.py"
 # a triangulation, handle group or soft weight changed after bind must still be seen.
 run_blender key_change "${common[@]}" --python "$here/test_key_change.py"
 run_blender stack      "${common[@]}" --python "$here/test_stack.py"
+# Three bound objects evaluated together (the depsgraph uses several threads) give the bits
+# each gives alone.
+run_blender objects    "${common[@]}" --python "$here/test_objects.py"
 run_blender copy_apply "${common[@]}" --python "$here/test_copy_apply.py"
 run_blender render     "${common[@]}" --python "$here/test_render.py"
 # Damaged bind data (issue 9): written by Blender, damaged in known ways, each case loaded in
