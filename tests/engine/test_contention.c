@@ -9,7 +9,7 @@
  *     afresh; late loops further apart than the window, or than EL_LATE_BACKOFF in time, do
  *     not; a loop at most EL_LATE_START late, or whose loss is NaN (a clock failed), is
  *     prompt.
- *  2. el_parallel_range_weighted with a handle's state: a loop whose worker sleeps 5 ms (it
+ *  2. el_parallel_range_weighted with a handle's state: a loop whose worker sleeps 10 ms (it
  *     does not run: its CPU time stays small while the loop's wall time grows, as when another
  *     thread holds its core) counts as late, and after EL_LATE_STRIKES such loops the next
  *     loop runs as one call [0, n) on the calling thread; a state without back-off splits.
@@ -28,6 +28,16 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+/* k late loops of `team` threads at `now`; the last one's el_contention_note. */
+static int late_loops(ElContention *c, int k, double now, int team)
+{
+  int reduced = 0;
+  for (int q = 0; q < k; q++) {
+    reduced = el_contention_note(c, 2.0 * EL_LATE_START, now, team);
+  }
+  return reduced;
+}
 
 static void test_rule(void)
 {
@@ -49,29 +59,30 @@ static void test_rule(void)
     }
   }
   TM_CHECK(c.spells == 0, "%ld spells without contention", c.spells);
-  /* two late loops within the window, but more than EL_LATE_BACKOFF apart */
-  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now, 2), "an old strike");
-  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now + 1.5 * EL_LATE_BACKOFF, 2),
-           "a strike long after the last loop counted the old one");
+  /* EL_LATE_STRIKES late loops within the window, but the last more than EL_LATE_BACKOFF
+   * after the others */
+  TM_CHECK(!late_loops(&c, EL_LATE_STRIKES - 1, now, 2), "old strikes");
   now += 1.5 * EL_LATE_BACKOFF;
-  TM_CHECK(!el_contention_note(&c, 0.0, now, 2), "a prompt loop");
+  TM_CHECK(!late_loops(&c, EL_LATE_STRIKES - 1, now, 2),
+           "strikes long after the last loop counted the old ones");
   /* a clock that failed (NaN) is prompt */
   TM_CHECK(!el_contention_note(&c, NAN, now, 2), "a NaN loss counted late");
-  now += 2.0 * EL_LATE_BACKOFF; /* the strike above is old from here on */
-  /* two late loops within the window: two threads become one */
-  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now, 2), "the first strike");
-  for (int q = 0; q < EL_LATE_WINDOW - 2; q++) {
-    TM_CHECK(!el_contention_note(&c, 0.0, now, 2), "prompt loop %d", q);
+  now += 2.0 * EL_LATE_BACKOFF; /* the strikes above are old from here on */
+  /* EL_LATE_STRIKES late loops within the window (the first at its far end): two threads
+   * become one */
+  for (int q = 0; q < EL_LATE_WINDOW - 1; q++) {
+    const double late = q < EL_LATE_STRIKES - 1 ? 2.0 * EL_LATE_START : 0.0;
+    TM_CHECK(!el_contention_note(&c, late, now, 2), "loop %d of the window", q);
   }
-  TM_CHECK(el_contention_note(&c, 3.0 * EL_LATE_START, now, 2), "the second strike in the window");
+  TM_CHECK(el_contention_note(&c, 3.0 * EL_LATE_START, now, 2), "the last strike in the window");
   TM_CHECK(c.spells == 1 && c.late_mask == 0, "spells %ld, mask %#x", c.spells, c.late_mask);
   TM_CHECK(el_contention_team(&c, now, 2) == 1, "two threads at the strike");
   TM_CHECK(el_contention_team(&c, now + 0.999 * EL_LATE_BACKOFF, 2) == 1,
            "two threads within the back-off");
   TM_CHECK(el_contention_team(&c, now + EL_LATE_BACKOFF, 2) == 2, "one thread after the back-off");
-  /* the window started afresh: one more late loop is one strike */
-  TM_CHECK(!el_contention_note(&c, 2.0 * EL_LATE_START, now + 2.0, 2), "one strike after a spell");
-  TM_CHECK(el_contention_note(&c, 2.0 * EL_LATE_START, now + 2.0, 2), "two strikes after a spell");
+  /* the window started afresh: EL_LATE_STRIKES - 1 late loops are not enough */
+  TM_CHECK(!late_loops(&c, EL_LATE_STRIKES - 1, now + 2.0, 2), "strikes after a spell");
+  TM_CHECK(late_loops(&c, 1, now + 2.0, 2), "the last strike after a spell");
   TM_CHECK(c.spells == 2, "spells %ld", c.spells);
   /* eight threads: halved, and halved again while still late; never below one */
   memset(&c, 0, sizeof(c));
@@ -79,8 +90,7 @@ static void test_rule(void)
   for (int s = 0; s < 3; s++) {
     const int team = el_contention_team(&c, now, 8);
     TM_CHECK(team == teams[s], "spell %d: %d threads, %d expected", s, team, teams[s]);
-    el_contention_note(&c, 2.0 * EL_LATE_START, now, team);
-    TM_CHECK(el_contention_note(&c, 2.0 * EL_LATE_START, now, team), "strikes of spell %d", s);
+    TM_CHECK(late_loops(&c, EL_LATE_STRIKES, now, team), "strikes of spell %d", s);
     TM_CHECK(el_contention_team(&c, now, 8) == teams[s + 1],
              "after spell %d: %d threads",
              s,
@@ -97,7 +107,7 @@ static void test_rule(void)
 typedef struct Probe {
   int calls;     /* calls of probe_range (atomic) */
   long lo0, hi0; /* the range of the last call on thread 0 */
-  int sleepy;    /* workers (thread > 0) sleep 5 ms */
+  int sleepy;    /* workers (thread > 0) sleep 10 ms */
 } Probe;
 
 static void probe_range(void *ctx, long lo, long hi)
@@ -109,7 +119,7 @@ static void probe_range(void *ctx, long lo, long hi)
     p->hi0 = hi;
   }
   else if (p->sleepy) {
-    const struct timespec ts = {0, 5000000};
+    const struct timespec ts = {0, 10000000};
     nanosleep(&ts, NULL);
   }
 }

@@ -43,10 +43,14 @@ typedef struct ElContention {
  * late: waking a spinning worker takes microseconds and a sleeping one about 0.1 ms, while a
  * worker whose core runs another thread waits for a time slice (milliseconds). Measured on
  * the 100k bar's ARAP deform: idle, 484 of 500 loops started within 10 us and none between 0.3
- * and 1 ms; with one busy process on the other core, 181 of 500 started 1-10 ms late. */
-#define EL_LATE_START 1.0e-3
+ * and 1 ms; with one busy process on the other core, 181 of 500 started 1-10 ms late, 117 of
+ * them 3 ms or more. In Blender's own bench (100k bar, ARAP and linear, idle machine) 44 of
+ * the loops lost 1.0-5.6 ms (Blender's own threads, the virtual machine), 6 of them over 3 ms:
+ * with 1 ms and 2 strikes that sent the loops to one thread 4 times in a minute (each time for
+ * a second of frames 1.6 times as slow); with 3 ms and 3 strikes, never. */
+#define EL_LATE_START 3.0e-3
 #define EL_LATE_WINDOW 8
-#define EL_LATE_STRIKES 2
+#define EL_LATE_STRIKES 3
 #define EL_LATE_BACKOFF 1.0
 /* Notes one parallel loop of `team` threads that started at `now` and whose latest thread
  * lost `late` seconds (NaN: prompt); 1 if the loops are now reduced. */
