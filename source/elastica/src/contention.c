@@ -17,29 +17,7 @@
  * makes libgomp build a team of that size (an allocation inside OpenMP) once a spell, not a
  * frame. bench/README.md has the measurements; test_contention the checks.
  */
-#define _GNU_SOURCE
 #include "solver.h"
-
-#include <math.h>
-#include <time.h>
-
-double el_monotonic_seconds(void)
-{
-  struct timespec ts;
-  if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
-    return NAN;
-  }
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-double el_thread_cpu_seconds(void)
-{
-  struct timespec ts;
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) {
-    return NAN;
-  }
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 int el_contention_team(const ElContention *c, double now, int count)
 {

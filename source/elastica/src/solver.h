@@ -32,7 +32,7 @@
  * all of them again. Per handle; read and written only by the thread that calls the loops (a
  * handle is used by one thread at a time, el_bind_inputs_at_rest included). */
 typedef struct ElContention {
-  double reduced_until; /* el_monotonic_seconds() until which the loops use at most `team` */
+  double reduced_until; /* el_now_seconds() until which the loops use at most `team` */
   int team;             /* that many: half the team of the loop that made the count, >= 1 */
   unsigned late_mask;   /* the last EL_LATE_WINDOW parallel loops: bit 0 the newest, set if a
                            thread of it was late */
@@ -57,8 +57,8 @@ typedef struct ElContention {
 int el_contention_note(ElContention *c, double late, double now, int team);
 /* The threads a loop may use at `now`, of `count`. */
 int el_contention_team(const ElContention *c, double now, int count);
-/* CLOCK_MONOTONIC and the calling thread's CPU time, in seconds (NaN if the clock fails). */
-double el_monotonic_seconds(void);
+/* clock.c: the calling thread's CPU time in seconds, NaN if it cannot be read (the wall clock
+ * beside it is el_now_seconds, elastica.h). */
 double el_thread_cpu_seconds(void);
 
 typedef struct ElThreads {

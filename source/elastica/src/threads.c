@@ -112,7 +112,7 @@ void el_parallel_range_weighted(const ElThreads *t, long n, long weight, ElRange
   }
   ElContention *busy = t->contention;
   const int wide = n * weight >= t->parallel_min && count > 1;
-  const double start = busy != NULL && wide ? el_monotonic_seconds() : 0.0;
+  const double start = busy != NULL && wide ? el_now_seconds() : 0.0;
   if (busy != NULL && wide) {
     count = el_contention_team(busy, start, count);
   }
@@ -129,7 +129,7 @@ void el_parallel_range_weighted(const ElThreads *t, long n, long weight, ElRange
       if (busy != NULL) {
         /* from the loop's start to this thread's end, the time it did not run: its late
          * start, and any time slice it lost while working (NaN if a clock failed: prompt) */
-        const double lost = el_monotonic_seconds() - start - (el_thread_cpu_seconds() - cpu0);
+        const double lost = el_now_seconds() - start - (el_thread_cpu_seconds() - cpu0);
         if (lost > 0.0) {
           uint64_t bits;
           memcpy(&bits, &lost, sizeof(bits));
